@@ -1,0 +1,142 @@
+"""The ``cdprlab`` command: a thin shell over the library.
+
+User mistakes (CdprlabError: bad files, keys, values, infeasible requests) print one line
+on stderr and exit with status 2; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from cdprlab.errors import CdprlabError, ConfigError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Model, simulate and control cable-driven parallel robots.",
+)
+reproduce_app = typer.Typer(no_args_is_help=True, help="Reproduce published results.")
+app.add_typer(reproduce_app, name="reproduce")
+console = Console()
+err_console = Console(stderr=True)
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="override a key: --set controller.alpha=0.9 (repeatable)"),
+]
+
+
+def parse_sets(items: list[str] | None) -> dict:
+    from cdprlab.experiment import parse_override_value
+
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ConfigError("--set", item, "expected key=value, e.g. --set controller.alpha=0.9")
+        key, value = item.split("=", 1)
+        out[key.strip()] = parse_override_value(value.strip())
+    return out
+
+
+def print_summary(result, out: Path | None) -> None:
+    m = result.metrics()
+    c = result.counters
+    table = Table(title=f"{result.experiment.name}: {result.message}", show_header=True)
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key in (
+        "rmse",
+        "max_error",
+        "rmse_phi",
+        "settling_time",
+        "tension_min",
+        "tension_max",
+        "chattering",
+    ):
+        table.add_row(key, f"{m[key]:.4g}")
+    table.add_row("slack samples", str(c["slack_samples"]))
+    table.add_row("infeasible allocations", str(c["infeasible_steps"]))
+    table.add_row("saturated steps", str(c["saturated_steps"]))
+    table.add_row("wall time (s)", f"{result.wall_time:.3f}")
+    console.print(table)
+    if out is not None:
+        console.print(f"results written to [bold]{out}[/bold]")
+
+
+@app.command()
+def run(
+    experiment: Annotated[str, typer.Argument(help="experiment preset name or TOML file")],
+    out: Annotated[Path, typer.Option("--out", help="output folder (written atomically)")],
+    set_: SetOption = None,
+) -> None:
+    """Run one experiment and write its time series, events, metrics and resolved experiment file."""
+    from cdprlab.experiment import load_experiment
+    from cdprlab.simulation import simulate
+
+    exp = load_experiment(experiment, parse_sets(set_))
+    result = simulate(exp)
+    result.write(out)
+    print_summary(result, out)
+
+
+@app.command()
+def robots() -> None:
+    """List the robot presets."""
+    from cdprlab.robot import load_robot, preset_names
+
+    for name in preset_names():
+        r = load_robot(name)
+        console.print(f"{name}: {r.cables} cables, m = {r.mass} kg, I_z = {r.inertia} kg m^2, r = {r.drum_radius} m")
+
+
+@app.command()
+def experiments() -> None:
+    """List the experiment presets."""
+    from cdprlab.experiment import preset_names, resolve_experiment
+
+    for name in preset_names():
+        first = resolve_experiment(name).read_text().splitlines()[0].lstrip("# ")
+        console.print(f"{name}: {first}")
+
+
+@reproduce_app.command("paper")
+def reproduce_paper(
+    out: Annotated[Path, typer.Option("--out", help="output folder")] = Path("results/paper"),
+    set_: SetOption = None,
+    quick: Annotated[bool, typer.Option(help="smaller sweeps (for tests)")] = False,
+) -> None:
+    """Reproduce the paper: Cases I and II with and without disturbance, sweeps, animation, report."""
+    from cdprlab.report.paper import reproduce
+
+    start = time.perf_counter()
+    folder = reproduce(out, parse_sets(set_), quick=quick, console=console)
+    console.print(f"report: [bold]{folder / 'report.html'}[/bold]  (total {time.perf_counter() - start:.1f} s)")
+
+
+def main() -> None:
+    try:
+        app(standalone_mode=False)
+    except CdprlabError as exc:
+        err_console.print(f"cdprlab: error: {exc}", highlight=False, soft_wrap=True)
+        sys.exit(2)
+    except typer.Abort:
+        sys.exit(1)
+    except Exception as exc:  # click usage errors have exit code 2 of their own
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise
+
+
+if __name__ == "__main__":
+    main()

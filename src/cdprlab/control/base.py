@@ -1,0 +1,76 @@
+"""What every controller shares: the nominal model it may see, gains, the kernel record."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cdprlab.errors import ConfigError
+from cdprlab.fractional import Caputo
+from cdprlab.robot import Robot
+
+# controller codes dispatched by kernels.controller_step
+NONE, HOLD, FOSMC, PID, CTC, STA = range(6)
+# switching functions
+SIGN, SAT, TANH = range(3)
+SWITCHING = {"sign": SIGN, "sat": SAT, "tanh": TANH}
+
+
+@dataclass(frozen=True)
+class NominalModel:
+    """What the controller knows: the nominal robot and how it models J.
+
+    ``jacobian = "constant"`` is the paper's simplification (J at ``nominal_pose``,
+    dJ/dt = 0, end of Section II); ``"full"`` uses J(X) and dJ/dt at the measured state.
+    """
+
+    robot: Robot
+    jacobian: str
+    nominal_pose: tuple[float, float, float]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        geom, dyn = self.robot.packed()
+        J0 = np.ascontiguousarray(self.robot.jacobian(np.array(self.nominal_pose)))
+        return geom, dyn, J0, 1 if self.jacobian == "constant" else 0
+
+
+@dataclass
+class ControllerKernel:
+    """Arrays a compiled controller step works on (fresh for each run)."""
+
+    code: int
+    params: np.ndarray
+    state: np.ndarray
+    op1: Caputo
+    op2: Caputo
+    allocate: bool = True
+
+
+def parse_gain(value, source: str, key: str, positive_definite: bool = True) -> np.ndarray:
+    """A gain given as a scalar, a 3-list (diagonal) or a 3x3 list; checked SPD when asked."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.eye(3) * float(arr)
+    elif arr.shape == (3,):
+        arr = np.diag(arr)
+    elif arr.shape != (3, 3):
+        raise ConfigError(
+            source,
+            key,
+            f"expected a number, 3 diagonal entries or a 3x3 matrix, got shape {arr.shape}",
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(source, key, "entries must be finite")
+    if positive_definite:
+        if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
+            raise ConfigError(source, key, "must be symmetric")
+        eig = np.linalg.eigvalsh(arr)
+        if eig.min() <= 0:
+            raise ConfigError(source, key, f"must be positive definite (smallest eigenvalue {eig.min():.4g})")
+    return np.ascontiguousarray(arr)
+
+
+def identity_operator(dt: float) -> Caputo:
+    """A 3-channel operator of order 0 (the identity), for controllers without fractional terms."""
+    return Caputo(0.0, dt, channels=3, method="fast-l1")

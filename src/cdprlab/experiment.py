@@ -1,0 +1,359 @@
+"""The Experiment: one frozen dataclass per TOML section, and the file format itself.
+
+Sections: ``[robot]`` (``base`` = a preset name or a robot file, plus any Robot field as
+an override), ``[trajectory]``, ``[controller]`` (with ``type``), ``[allocation]``,
+``[disturbance]`` (with ``type``, "none" allowed), ``[uncertainty]`` (the true plant
+against the nominal model) and ``[simulation]``. Overrides are dotted keys, the same in
+Python (``{"controller.alpha": 0.9}``) and on the command line (``--set controller.alpha=0.9``).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cdprlab import config
+from cdprlab.config import field
+from cdprlab.control import CONTROLLERS, Controller
+from cdprlab.disturbance import Disturbance, disturbance_from_mapping
+from cdprlab.errors import ConfigError
+from cdprlab.robot import Robot, resolve_robot, robot_from_mapping
+from cdprlab.tension import FALLBACKS, METHODS
+from cdprlab.trajectory import Trajectory, trajectory_from_mapping
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """Positive-tension allocation of eqs. (21)-(27) (see cdprlab.tension)."""
+
+    method: str = field("min-tension", doc="min-tension, centered or closed-form")
+    fallback: str = field("closest", doc="when no admissible internal force exists: closest, hold or stop")
+    margin: float = field(4.0, check="nonnegative", doc="allocate for tensions >= t_min + margin (N)")
+
+    def check(self, source: str) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(
+                source,
+                "allocation.method",
+                f"unknown {self.method!r} (known: {', '.join(METHODS)})",
+            )
+        if self.fallback not in FALLBACKS:
+            raise ConfigError(
+                source,
+                "allocation.fallback",
+                f"unknown {self.fallback!r} (known: {', '.join(FALLBACKS)})",
+            )
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """The true plant as scale factors and offsets of the nominal robot."""
+
+    mass_scale: float = field(1.0, check="positive", doc="true mass / nominal mass")
+    inertia_scale: float = field(1.0, check="positive", doc="true I_z / nominal I_z")
+    actuator_inertia_scale: float = field(1.0, check="positive", doc="true I_m / nominal I_m")
+    actuator_damping_scale: float = field(1.0, check="nonnegative", doc="true D / nominal D")
+    friction_scale: float = field(
+        1.0,
+        check="nonnegative",
+        doc="true / nominal friction (all Coulomb and platform viscous terms)",
+    )
+    anchor_error: tuple[tuple[float, float], ...] = field((), doc="true minus nominal anchor position per cable (m)")
+
+    def true_robot(self, nominal: Robot, source: str = "") -> Robot:
+        anchors = nominal.anchors
+        if self.anchor_error:
+            if len(self.anchor_error) != nominal.cables:
+                raise ConfigError(
+                    source,
+                    "uncertainty.anchor_error",
+                    f"needs one [dx, dy] per cable ({nominal.cables}), got {len(self.anchor_error)}",
+                )
+            anchors = tuple((a[0] + d[0], a[1] + d[1]) for a, d in zip(nominal.anchors, self.anchor_error, strict=True))
+        f = self.friction_scale
+        return nominal.replace(
+            anchors=anchors,
+            mass=nominal.mass * self.mass_scale,
+            inertia=nominal.inertia * self.inertia_scale,
+            rotor_inertia=nominal.rotor_inertia * self.actuator_inertia_scale,
+            drum_inertia=nominal.drum_inertia * self.actuator_inertia_scale,
+            motor_damping=nominal.motor_damping * self.actuator_damping_scale,
+            motor_coulomb=nominal.motor_coulomb * f,
+            platform_viscous=tuple(v * f for v in nominal.platform_viscous),
+            platform_coulomb=tuple(v * f for v in nominal.platform_coulomb),
+            name=f"{nominal.name} (true plant)",
+        )
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Timing, sensing and run options. Signals are sampled at t_k = k / control_rate."""
+
+    duration: float = field(10.0, check="positive", doc="simulated time (s)")
+    control_rate: float = field(1000.0, check="positive", doc="controller rate (Hz); zero-order hold between samples")
+    plant_substeps: int = field(1, doc="RK4 steps of the plant per control period")
+    plant_rate: float = field(
+        0.0,
+        check="nonnegative",
+        doc="plant rate (Hz); if > 0 it sets plant_substeps and must be a multiple of control_rate",
+    )
+    initial_offset: Vec3 = field(
+        (0.01, -0.01, 0.0),
+        doc="start pose minus the path's first pose (m, m, rad); the platform starts at rest",
+    )
+    seed: int = field(0, doc="seed of every random number in the run")
+    stop_on_slack: bool = field(False, doc="end the run at the first slack cable")
+    torque_saturation: bool = field(True, doc="limit |u| to the drive's torque (recorded as events)")
+    computation_delay: bool = field(False, doc="apply u one control period after its sample")
+    position_noise: float = field(0.0, check="nonnegative", doc="std of the measured x, y (m)")
+    angle_noise: float = field(0.0, check="nonnegative", doc="std of the measured phi (rad)")
+    velocity_noise: float = field(0.0, check="nonnegative", doc="std of the measured velocities (m/s, rad/s)")
+    position_quantization: float = field(
+        0.0, check="nonnegative", doc="resolution of the measured pose (m and rad); 0 = none"
+    )
+    record_every: int = field(1, doc="keep every n-th control sample in the time series")
+    max_events: int = field(10000, doc="events kept in memory (the rest are counted)")
+    check_workspace: bool = field(True, doc="check before the run that the path is wrench-feasible")
+
+    @property
+    def substeps(self) -> int:
+        if self.plant_rate > 0:
+            return int(round(self.plant_rate / self.control_rate))
+        return self.plant_substeps
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration * self.control_rate))
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.control_rate
+
+    def check(self, source: str) -> None:
+        if self.plant_substeps < 1:
+            raise ConfigError(source, "simulation.plant_substeps", f"must be >= 1, got {self.plant_substeps}")
+        if self.plant_rate > 0:
+            ratio = self.plant_rate / self.control_rate
+            if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+                raise ConfigError(
+                    source,
+                    "simulation.plant_rate",
+                    f"{self.plant_rate} Hz is not a multiple of control_rate = {self.control_rate} Hz",
+                )
+        n = self.duration * self.control_rate
+        if abs(n - round(n)) > 1e-6:
+            raise ConfigError(
+                source,
+                "simulation.duration",
+                f"must be a whole number of control periods ({n:.6g})",
+            )
+        if self.record_every < 1:
+            raise ConfigError(source, "simulation.record_every", "must be >= 1")
+        if self.max_events < 0:
+            raise ConfigError(source, "simulation.max_events", "must be >= 0")
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A complete, validated experiment: nominal robot, path, controller and run options."""
+
+    robot: Robot
+    robot_base: str
+    trajectory: Trajectory
+    controller: Controller
+    allocation: Allocation
+    disturbance: Disturbance
+    uncertainty: Uncertainty
+    simulation: Simulation
+    name: str = "experiment"
+    source: str = ""
+
+    @property
+    def true_robot(self) -> Robot:
+        return self.uncertainty.true_robot(self.robot, self.source)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The fully resolved experiment as a TOML mapping (re-runs to the same result)."""
+        robot = config.to_mapping(self.robot)
+        robot.pop("name", None)
+        return {
+            "name": self.name,
+            "robot": {"base": self.robot_base, **robot},
+            "trajectory": config.to_mapping(self.trajectory),
+            "controller": config.to_mapping(self.controller),
+            "allocation": config.to_mapping(self.allocation),
+            "disturbance": config.to_mapping(self.disturbance),
+            "uncertainty": config.to_mapping(self.uncertainty),
+            "simulation": config.to_mapping(self.simulation),
+        }
+
+    def to_toml(self) -> str:
+        return config.dumps_toml(self.to_mapping())
+
+    def with_overrides(self, overrides: dict[str, Any]) -> Experiment:
+        return experiment_from_mapping(apply_overrides(self.to_mapping(), overrides, self.source), self.source, None)
+
+
+SECTIONS = (
+    "name",
+    "robot",
+    "trajectory",
+    "controller",
+    "allocation",
+    "disturbance",
+    "uncertainty",
+    "simulation",
+)
+
+
+def preset_names() -> list[str]:
+    folder = resources.files("cdprlab") / "data" / "experiments"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def resolve_experiment(name_or_path: str | Path) -> Path:
+    text = str(name_or_path)
+    if text.endswith(".toml") or "/" in text or Path(text).is_file():
+        path = Path(text)
+        if not path.is_file():
+            raise ConfigError(text, "", "experiment file not found")
+        return path
+    if text not in preset_names():
+        raise ConfigError(
+            "",
+            "experiment",
+            f"unknown experiment preset {text!r} (presets: {', '.join(preset_names())})",
+        )
+    return Path(str(resources.files("cdprlab") / "data" / "experiments" / f"{text}.toml"))
+
+
+def parse_override_value(text: str) -> Any:
+    """A --set value: a TOML value (number, bool, array, quoted string) or else a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None, source: str) -> dict[str, Any]:
+    out = copy.deepcopy(data)
+    for dotted, value in (overrides or {}).items():
+        parts = dotted.split(".")
+        if parts[0] not in SECTIONS or len(parts) > 2 or (parts[0] == "name") != (len(parts) == 1):
+            raise ConfigError(source, dotted, f"not a valid key (sections: {', '.join(SECTIONS[1:])})")
+        if len(parts) == 1:
+            out["name"] = value
+            continue
+        section = out.setdefault(parts[0], {})
+        if parts[0] == "controller" and parts[1] == "type" and section.get("type") != value:
+            section = out[parts[0]] = {}  # a new controller family starts from its own defaults
+        if parts[0] == "trajectory" and parts[1] == "type" and section.get("type") != value:
+            section = out[parts[0]] = {}
+        section[parts[1]] = value
+    return out
+
+
+def load_experiment(name_or_path: str | Path, overrides: dict[str, Any] | None = None) -> Experiment:
+    """An experiment from a preset name (``cdprlab experiments``) or a TOML file, with dotted overrides."""
+    path = resolve_experiment(name_or_path)
+    source = str(path)
+    data = config.read_toml(path)
+    data.setdefault("name", path.stem)
+    data = apply_overrides(data, overrides, source)
+    return experiment_from_mapping(data, source, path.parent)
+
+
+def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | None) -> Experiment:
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise ConfigError(source, unknown[0], f"unknown section (known: {', '.join(SECTIONS[1:])})")
+    for section in SECTIONS[1:]:
+        if section in data and not isinstance(data[section], dict):
+            raise ConfigError(source, section, "expected a table")
+    robot_data = dict(data.get("robot", {}))
+    base = robot_data.pop("base", "paper")
+    if not isinstance(base, str):
+        raise ConfigError(source, "robot.base", f"expected a preset name or a file path, got {base!r}")
+    if base_dir is not None and (base.endswith(".toml") or "/" in base) and not Path(base).is_absolute():
+        base = str((base_dir / base).resolve())
+    robot_path, robot_source = resolve_robot(base, source, "robot.base")
+    base_data = config.read_toml(robot_path)
+    base_data.setdefault("name", robot_path.stem)
+    unknown_robot = sorted(set(robot_data) - {f.name for f in dataclasses.fields(Robot)})
+    if unknown_robot:
+        raise ConfigError(source, f"robot.{unknown_robot[0]}", "unknown key of a robot")
+    # errors in the base file name that file; errors in overrides name the experiment
+    config.build(Robot, base_data, robot_source, "")
+    robot = robot_from_mapping(
+        {**base_data, **robot_data},
+        source if robot_data else robot_source,
+        "robot" if robot_data else "",
+    )
+
+    trajectory = trajectory_from_mapping(dict(data.get("trajectory", {})), source, base_dir)
+    ctrl_data = dict(data.get("controller", {"type": "hold"}))
+    kind = ctrl_data.get("type")
+    if kind not in CONTROLLERS:
+        raise ConfigError(
+            source,
+            "controller.type",
+            f"unknown or missing {kind!r} (known: {', '.join(CONTROLLERS)})",
+        )
+    controller: Controller = config.build(CONTROLLERS[kind], ctrl_data, source, "controller")
+    controller.check(source)
+    allocation = config.build(Allocation, data.get("allocation", {}), source, "allocation")
+    allocation.check(source)
+    disturbance = disturbance_from_mapping(dict(data.get("disturbance", {})), source, base_dir)
+    uncertainty = config.build(Uncertainty, data.get("uncertainty", {}), source, "uncertainty")
+    simulation = config.build(Simulation, data.get("simulation", {}), source, "simulation")
+    simulation.check(source)
+    name = data.get("name", "experiment")
+    if not isinstance(name, str):
+        raise ConfigError(source, "name", "expected a string")
+    exp = Experiment(
+        robot=robot,
+        robot_base=base,
+        trajectory=trajectory,
+        controller=controller,
+        allocation=allocation,
+        disturbance=disturbance,
+        uncertainty=uncertainty,
+        simulation=simulation,
+        name=name,
+        source=source,
+    )
+    true = exp.true_robot
+    from cdprlab.robot import validate_robot
+
+    validate_robot(true, source, "uncertainty")
+    _check_start(exp)
+    return exp
+
+
+def start_pose(exp: Experiment) -> np.ndarray:
+    from cdprlab.trajectory import sample
+
+    return sample(exp.trajectory, [0.0])[0, :3] + np.asarray(exp.simulation.initial_offset)
+
+
+def _check_start(exp: Experiment) -> None:
+    X0 = start_pose(exp)
+    for robot, key in (
+        (exp.robot, "simulation.initial_offset"),
+        (exp.true_robot, "uncertainty.anchor_error"),
+    ):
+        if not robot.contains(X0):
+            raise ConfigError(
+                exp.source,
+                key,
+                f"the start pose {np.round(X0, 6).tolist()} puts the platform outside the frame",
+            )
