@@ -26,12 +26,6 @@ from cdprlab.config import field
 from cdprlab.errors import ConfigError
 
 COMPONENTS = ("sinusoid", "step", "random", "csv")
-_KEYS = {
-    "sinusoid": ("amplitude", "frequency", "phase"),
-    "step": ("step_time", "step_value"),
-    "random": ("random_std", "random_bandwidth"),
-    "csv": ("file",),
-}
 Vec3 = tuple[float, float, float]
 
 
@@ -64,14 +58,6 @@ def disturbance_from_mapping(data: dict, source: str, base_dir: Path | None = No
                 "disturbance.type",
                 f"unknown component {part!r} (known: none, {', '.join(COMPONENTS)})",
             )
-    for part, keys in _KEYS.items():
-        for key in keys:
-            if key in data and part not in parts:
-                raise ConfigError(
-                    source,
-                    f"disturbance.{key}",
-                    f"has no effect unless disturbance.type includes {part!r}",
-                )
     if "csv" in parts:
         path = Path(dist.file)
         if not dist.file:

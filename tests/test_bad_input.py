@@ -1,0 +1,130 @@
+"""Every user mistake: one line naming the file and the key, exit status 2, no traceback, no output folder."""
+# ruff: noqa: E501
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cdprlab import cli
+
+PAPER_ROBOT = (Path(__file__).parents[1] / "src/cdprlab/data/robots/paper.toml").read_text()
+
+
+def run_cli(args, capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["cdprlab", *args])
+    with pytest.raises(SystemExit) as exc:
+        cli.main()
+    captured = capsys.readouterr()
+    return exc.value.code, captured.err
+
+
+def robot_file(tmp_path, replace=None, append=""):
+    text = PAPER_ROBOT
+    for old, new in (replace or {}).items():
+        assert old in text
+        text = text.replace(old, new)
+    f = tmp_path / "robot.toml"
+    f.write_text(text + append)
+    return f
+
+
+def experiment_file(tmp_path, robot, extra=""):
+    f = tmp_path / "exp.toml"
+    f.write_text(f'[robot]\nbase = "{robot}"\n[controller]\ntype = "hold"\n[trajectory]\ntype = "point"\n{extra}')
+    return f
+
+
+ROBOT_CASES = {
+    "negative mass": ({"mass = 3.0": "mass = -3.0"}, "", "mass", "positive"),
+    "t_min above t_max": ({"tension_min = 1.0": "tension_min = 70.0"}, "", "tension_min", "below tension_max"),
+    "nan": ({"inertia = 0.2": "inertia = nan"}, "", "inertia", "finite"),
+    "string for a number": ({"drum_radius = 0.05": 'drum_radius = "five"'}, "", "drum_radius", "number"),
+    "typo": ({}, "\nmas = 3.0\n", "mas", "unknown key"),
+    "three cables": (
+        {"anchors = [[-1.12, -1.05], [-1.12, 1.05], [1.12, -1.05], [1.12, 1.05]]": "anchors = [[-1.12, -1.05], [-1.12, 1.05], [1.12, -1.05]]",
+         "attachments = [[-0.15, 0.0], [-0.15, 0.0], [0.15, 0.0], [0.15, 0.0]]": "attachments = [[-0.15, 0.0], [-0.15, 0.0], [0.15, 0.0]]"},
+        "", "anchors", "at least 4 cables"),
+    "cables not spanning the platform (no moment)": (
+        {"attachments = [[-0.15, 0.0], [-0.15, 0.0], [0.15, 0.0], [0.15, 0.0]]": "attachments = [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]"},
+        "", "anchors", "do not span"),
+    "collinear anchors": (
+        {"anchors = [[-1.12, -1.05], [-1.12, 1.05], [1.12, -1.05], [1.12, 1.05]]": "anchors = [[-1.12, 1.05], [-0.5, 1.05], [0.5, 1.05], [1.12, 1.05]]"},
+        "", "anchors", "collinear"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", ROBOT_CASES, ids=list(ROBOT_CASES))
+def test_bad_robot_file(case, tmp_path, capsys, monkeypatch):
+    replace, append, key, words = ROBOT_CASES[case]
+    robot = robot_file(tmp_path, replace, append)
+    exp = experiment_file(tmp_path, robot)
+    out = tmp_path / "out"
+    code, err = run_cli(["run", str(exp), "--out", str(out)], capsys, monkeypatch)
+    assert code == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert str(robot) in err and key in err and words in err, err
+    assert not out.exists() and not list(tmp_path.glob(".out*"))
+
+
+EXPERIMENT_CASES = {
+    "unknown preset": ("paper-case9", [], "experiment", "unknown experiment preset"),
+    "unknown robot preset": (None, ["--set", "robot.base=kntu-3d"], "robot.base", "unknown robot preset"),
+    "typo in a key": (None, ["--set", "controller.aplha=0.5"], "controller.aplha", "unknown key"),
+    "alpha out of range": (None, ["--set", "controller.alpha=1.5"], "controller.alpha", "(0, 1]"),
+    "Lambda not positive definite": (None, ["--set", "controller.Lambda=[10.0, -1.0, 10.0]"], "controller.Lambda", "positive definite"),
+    "K not symmetric": (None, ["--set", "controller.K=[[4.0, 1.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 3.0]]"], "controller.K", "symmetric"),
+    "plant rate not a multiple": (None, ["--set", "simulation.plant_rate=2500.0"], "simulation.plant_rate", "not a multiple"),
+    "start pose outside the frame": (None, ["--set", "simulation.initial_offset=[1.2, 0.0, 0.0]"], "simulation.initial_offset", "outside the frame"),
+    "path outside the workspace": (None, ["--set", "trajectory.radius=0.9"], "trajectory", "leaves the"),
+    "unknown switching": (None, ["--set", "controller.switching=signum"], "controller.switching", "unknown"),
+    "bad --set syntax": (None, ["--set", "controller.alpha"], "controller.alpha", "key=value"),
+    "unknown section": (None, ["--set", "controler.alpha=0.5"], "controler.alpha", "not a valid key"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", EXPERIMENT_CASES, ids=list(EXPERIMENT_CASES))
+def test_bad_experiment(case, tmp_path, capsys, monkeypatch):
+    name, extra, key, words = EXPERIMENT_CASES[case]
+    out = tmp_path / "out"
+    code, err = run_cli(["run", name or "paper-case2", "--out", str(out), *extra], capsys, monkeypatch)
+    assert code == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert key in err and words in err, err
+    assert not out.exists()
+
+
+def test_path_outside_the_workspace_says_where(tmp_path, capsys, monkeypatch):
+    code, err = run_cli(["run", "paper-case2", "--out", str(tmp_path / "o"), "--set", "trajectory.radius=0.9"],
+                        capsys, monkeypatch)  # fmt: skip
+    assert code == 2 and "t = " in err and "pose" in err
+
+
+def test_cli_subprocess_exit_status_and_atomic_output(tmp_path):
+    out = tmp_path / "run"
+    bad = subprocess.run(
+        [sys.executable, "-m", "cdprlab.cli", "run", "paper-hold", "--out", str(out), "--set", "robot.mass=-1.0"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "robot.mass" in bad.stderr and "Traceback" not in bad.stderr
+    assert not out.exists()
+    good = subprocess.run(
+        [sys.executable, "-m", "cdprlab.cli", "run", "paper-hold", "--out", str(out), "--set", "simulation.duration=0.2"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert good.returncode == 0, good.stderr
+    assert {p.name for p in out.iterdir()} == {
+        "timeseries.csv",
+        "events.csv",
+        "metrics.csv",
+        "summary.json",
+        "experiment.toml",
+    }
+    # the resolved experiment re-runs to the same numbers
+    again = subprocess.run(
+        [sys.executable, "-m", "cdprlab.cli", "run", str(out / "experiment.toml"), "--out", str(tmp_path / "again")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / "again" / "timeseries.csv").read_text() == (out / "timeseries.csv").read_text()
