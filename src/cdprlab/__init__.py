@@ -7,17 +7,23 @@ from cdprlab.errors import (
     KinematicsError,
     WorkspaceError,
 )
+from cdprlab.experiment import Experiment, load_experiment
 from cdprlab.robot import Robot, load_robot
+from cdprlab.simulation import Result, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
     "CdprlabError",
+    "Experiment",
+    "Result",
     "ConfigError",
     "InfeasibleTensions",
     "KinematicsError",
     "Robot",
     "WorkspaceError",
+    "load_experiment",
     "load_robot",
+    "simulate",
     "__version__",
 ]

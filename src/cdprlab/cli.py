@@ -67,6 +67,16 @@ def print_summary(result, out: Path | None) -> None:
     table.add_row("saturated steps", str(c["saturated_steps"]))
     table.add_row("wall time (s)", f"{result.wall_time:.3f}")
     console.print(table)
+    from cdprlab.checks import paper_conditions
+
+    cond = paper_conditions(result.experiment)
+    if cond:
+        sw, mat = cond["switching_gain_43"], cond["matignon_48"]
+        console.print(
+            f"eq. (43): lambda_min(K) = {sw['lambda_min_K']:.3g} vs estimated Delta_max = {sw['delta_max_estimate']:.3g}"
+            f" -> {'satisfied' if sw['satisfied'] else 'NOT satisfied'};  eq. (48): min |arg eig(-Lambda)| = "
+            f"{mat['min_abs_arg']:.3g} > alpha pi/2 = {mat['bound']:.3g} -> {'satisfied' if mat['satisfied'] else 'NOT satisfied'}"
+        )
     if out is not None:
         console.print(f"results written to [bold]{out}[/bold]")
 
