@@ -10,8 +10,8 @@ import pytest
 from cdprlab.fractional import mittag_leffler
 
 CASES = [
-    (0.2, 1.0, [-10.0, -3.0, -1.0, -0.1, 0.0, 0.5, 1.0]),
-    (0.5, 1.0, [-20.0, -5.0, -1.0, 0.0, 1.0, 2.0]),
+    (0.2, 1.0, [-2.5, -1.0, -0.1, 0.0, 0.5, 1.0]),
+    (0.5, 1.0, [-12.0, -5.0, -1.0, 0.0, 1.0, 2.0]),
     (0.8, 1.0, [-20.0, -4.0, -1.0, 0.3, 2.0]),
     (0.5, 1.5, [-5.0, -0.5, 1.0]),
     (1.0, 1.2, [-10.0, -1.0, 3.0]),
@@ -26,6 +26,15 @@ def test_matches_mpmath_series(mlref, a, b, zs):
     for z, g in zip(zs, got, strict=True):
         ref = mlref(z, a, b)
         assert abs(g - ref) <= 1e-12 * max(1.0, abs(ref)), (a, b, z, g, ref)
+
+
+@pytest.mark.parametrize("a", [0.2, 0.5, 0.8])
+def test_matches_mpmath_integral_for_large_negative_z(mlint, a):
+    xs = [0.5, 3.0, 10.0, 50.0, 300.0]
+    got = mittag_leffler(-np.array(xs), a)
+    for x, g in zip(xs, got, strict=True):
+        ref = mlint(x, a)
+        assert abs(g - ref) <= 1e-12 * max(1.0, abs(ref)), (a, x, g, ref)
 
 
 def test_special_cases_and_shapes():

@@ -132,9 +132,7 @@ def _gauss_of_discrete(x: np.ndarray, w: np.ndarray, m: int) -> tuple[np.ndarray
     return ev, w.sum() * vec[0, :] ** 2
 
 
-def _build(
-    alpha: float, horizon: int, tol: float, c0: float, m: int, h: float
-) -> tuple[np.ndarray, np.ndarray]:
+def _build(alpha: float, horizon: int, tol: float, c0: float, m: int, h: float) -> tuple[np.ndarray, np.ndarray]:
     g = math.gamma(1.0 + alpha)
     smax = float(special.gammainccinv(1.0 + alpha, 0.25 * tol))
     uc = math.log(c0 / horizon)

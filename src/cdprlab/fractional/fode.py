@@ -30,9 +30,7 @@ from cdprlab.fractional.operators import fast_l1_coefficients
 __all__ = ["solve_fode"]
 
 
-def _fd_jacobian(
-    f: Callable[[float, np.ndarray], Any], t: float, y: np.ndarray, fy: np.ndarray
-) -> np.ndarray:
+def _fd_jacobian(f: Callable[[float, np.ndarray], Any], t: float, y: np.ndarray, fy: np.ndarray) -> np.ndarray:
     d = y.size
     jac = np.empty((d, d))
     for j in range(d):
@@ -114,9 +112,7 @@ def solve_fode(
             if np.max(np.abs(delta)) <= newton_tol * (1.0 + np.max(np.abs(yn))):
                 break
             if it == max_iter - 1:
-                raise RuntimeError(
-                    f"Newton did not converge in max_iter={max_iter} iterations at t={tn:g}"
-                )
+                raise RuntimeError(f"Newton did not converge in max_iter={max_iter} iterations at t={tn:g}")
         y[n] = yn
         prev2 = prev
     return t, (y[:, 0] if scalar else y)

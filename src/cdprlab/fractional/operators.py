@@ -207,11 +207,7 @@ def _oustaloup_step(params, state, x, out, nch):
         base = ps + c * w
         v = gain * (x[c] - state[1 + c])
         for k in range(ns):
-            nv = (
-                params[ob0 + k] * v
-                + params[ob1 + k] * state[base + k]
-                - params[oa1 + k] * state[base + k + 1]
-            )
+            nv = params[ob0 + k] * v + params[ob1 + k] * state[base + k] - params[oa1 + k] * state[base + k + 1]
             state[base + k] = v
             v = nv
         state[base + ns] = v
@@ -572,9 +568,7 @@ class Caputo:
     def _as_samples(self, x: Any) -> np.ndarray:
         arr = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
         if arr.size != self.channels:
-            raise ValueError(
-                f"x must have channels={self.channels} values, got shape {np.shape(x)}"
-            )
+            raise ValueError(f"x must have channels={self.channels} values, got shape {np.shape(x)}")
         if not np.all(np.isfinite(arr)):
             raise ValueError("x contains NaN or infinite samples")
         return arr
@@ -620,9 +614,7 @@ class Caputo:
         )
 
 
-def caputo(
-    samples: Any, alpha: float, dt: float, method: str = "fast-l1", **opts: Any
-) -> np.ndarray:
+def caputo(samples: Any, alpha: float, dt: float, method: str = "fast-l1", **opts: Any) -> np.ndarray:
     """D^alpha of a whole signal ``samples`` (shape (N,) or (N, channels)), same shape.
 
     Exactly what :class:`Caputo` (built with the same arguments) returns sample by sample:

@@ -1,0 +1,94 @@
+"""fast-L1 against the exact L1 reference and the exponential kernel against t^(-1-alpha).
+
+Tolerance checked: |fast_n - l1_n| <= tol * S_n + 1e-13 (1 + S_n),
+S_n = dt^-alpha / Gamma(1 - alpha) * max_{k < n} |x_k - x_0|   (docs/fractional.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import fftconvolve
+
+from cdprlab.fractional import DEFAULT_HORIZON, caputo, soe_kernel
+
+
+def _scale(x: np.ndarray, alpha: float, dt: float) -> np.ndarray:
+    dev = np.abs(x - x[0])
+    run = np.concatenate([[0.0], np.maximum.accumulate(dev)[:-1]])
+    return dt ** (-alpha) / math.gamma(1 - alpha) * run
+
+
+def _signal(n: int, dt: float) -> np.ndarray:
+    t = np.arange(n) * dt
+    return np.sin(t) + 0.3 * np.cos(3.1 * t) + 0.05 * t
+
+
+@pytest.mark.parametrize("alpha", [0.2, 0.5, 0.8])
+@pytest.mark.parametrize("tol", [1e-7, 1e-10, 1e-12])
+def test_kernel_relative_error_on_an_independent_grid(alpha, tol):
+    soe = soe_kernel(alpha, DEFAULT_HORIZON, tol)
+    rng = np.random.default_rng(0)
+    tau = np.concatenate(
+        [
+            10.0 ** rng.uniform(0, 8, 3000),
+            np.arange(1.0, 200.0),
+            [1.0, 1.5, float(DEFAULT_HORIZON)],
+        ]
+    )
+    approx = np.exp(-np.outer(tau, soe.nodes)) @ soe.weights
+    rel = np.abs(approx - tau ** (-1 - alpha)) * tau ** (1 + alpha)
+    assert rel.max() <= tol
+    assert 30 <= soe.size <= 110
+    assert np.all(soe.nodes > 0) and np.all(soe.weights > 0)
+
+
+def test_exponential_count_grows_like_log_horizon():
+    sizes = [soe_kernel(0.5, 10**k, 1e-10).size for k in (2, 4, 6, 8)]
+    assert sizes == sorted(sizes)
+    steps = np.diff(sizes)
+    assert steps.max() - steps.min() <= 3  # about the same number per two decades
+
+
+@pytest.mark.parametrize(("alpha", "n"), [(0.5, 100_001), (0.2, 20_001), (0.8, 20_001)])
+def test_fast_l1_matches_l1_kernel_at_every_step(alpha, n):
+    dt, tol = 1e-3, 1e-10
+    x = _signal(n, dt)
+    ref = caputo(x, alpha, dt, method="l1")
+    got = caputo(x, alpha, dt, method="fast-l1", tol=tol)
+    s = _scale(x, alpha, dt)
+    assert np.all(np.abs(got - ref) <= tol * s + 1e-13 * (1 + s))
+    # and the bound is not vacuous: with a loose tolerance the difference is visible
+    loose = caputo(x, alpha, dt, method="fast-l1", tol=1e-4)
+    assert np.max(np.abs(loose - ref)) > 1e3 * np.max(np.abs(got - ref))
+
+
+def _l1_via_fft(x: np.ndarray, alpha: float, dt: float) -> np.ndarray:
+    """The L1 sum D_n = c sum_{k<n} b_k (x_{n-k} - x_{n-k-1}) as one FFT convolution."""
+    n = x.size
+    k = np.arange(n, dtype=np.longdouble)
+    e = np.longdouble(1 - alpha)
+    b = ((k + 1) ** e - k**e).astype(np.float64)
+    dx = np.concatenate([[0.0], np.diff(x)])  # dx[j] = x_j - x_{j-1}
+    conv = fftconvolve(dx, b)[:n]  # conv[n] = sum_k b_k dx[n-k]
+    return dt ** (-alpha) / math.gamma(2 - alpha) * conv
+
+
+def test_fast_l1_matches_fft_l1_at_every_step_of_1e6_steps():
+    alpha, dt, tol, n = 0.5, 1e-3, 1e-10, 1_000_001
+    x = _signal(n, dt)
+    got = caputo(x, alpha, dt, tol=tol)
+    ref = _l1_via_fft(x, alpha, dt)
+    s = _scale(x, alpha, dt)
+    # FFT rounding is ~1e-16 * sum|b| * max|dx| ~ 1e-13 * S_n here; allow 1e-12 * S_n for it
+    assert np.all(np.abs(got - ref) <= (tol + 1e-12) * s + 1e-12)
+    # spot-check the FFT reference itself against direct long-double sums at 12 steps
+    k = np.arange(n, dtype=np.longdouble)
+    b = (k + 1) ** np.longdouble(0.5) - k ** np.longdouble(0.5)
+    dx = np.concatenate([[0.0], np.diff(x.astype(np.longdouble))])
+    c = np.longdouble(dt) ** np.longdouble(-alpha) / np.longdouble(math.gamma(1.5))
+    for m in np.linspace(1, n - 1, 12).astype(int):
+        direct = float(c * np.sum(b[:m] * dx[m:0:-1]))
+        assert abs(direct - got[m]) <= tol * s[m] + 1e-11
