@@ -133,7 +133,8 @@ def compile_disturbance(dist: Disturbance, duration: float, seed: np.random.Seed
 def disturbance_wrench(t, sines, steps, table, table_dt, out):
     """w_d(t): the external wrench on the platform (N, N, N m)."""
     for k in range(3):
-        out[k] = sines[k, 0] * np.sin(sines[k, 1] * t + sines[k, 2])
+        # exactly 0 for a zero amplitude, without the sine (most runs have no sinusoid)
+        out[k] = sines[k, 0] * np.sin(sines[k, 1] * t + sines[k, 2]) if sines[k, 0] != 0.0 else 0.0
     for j in range(steps.shape[0]):
         if t >= steps[j, 0]:
             out[0] += steps[j, 1]

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 
 from cdprlab.control.kernels import controller_step
 from cdprlab.disturbance import compile_disturbance, disturbance_wrench
@@ -27,8 +27,9 @@ from cdprlab.dynamics import (
     RADIUS,
     TORQUE_LIMIT,
     cable_tensions,
-    equivalent_model,
-    plant_derivative,
+    equivalent_bias,
+    equivalent_mass,
+    plant_rhs,
     solve3,
 )
 from cdprlab.errors import CdprlabError
@@ -132,15 +133,9 @@ def closed_loop(
     k2 = np.empty(6)
     k3 = np.empty(6)
     k4 = np.empty(6)
-    L = np.empty(m)
-    U = np.empty((m, 2))
-    arms = np.empty((m, 2))
     J = np.empty((m, 3))
     Jd = np.empty((m, 3))
     Meq = np.empty((3, 3))
-    heq = np.empty(3)
-    h = np.empty(3)
-    qb = np.empty(m)
     rhs = np.empty(3)
     # nominal-model scratch (the controller's own)
     Ln = np.empty(m)
@@ -193,12 +188,14 @@ def closed_loop(
             for a in range(3):
                 Jn[i, a] = J0[i, a]
         null_vector_4(Jn, nvec)
+        equivalent_mass(Jn, dyn_n, Meqn)  # constant with a constant J
     np.random.seed(int(sensing[S_SEED]))
     hsub = dt / substeps
     n_rec = 0
     acc[A_TMIN] = np.inf
     acc[A_TMAX] = -np.inf
     status = 0
+    w_time = np.nan  # the time wext was last evaluated at (RK4 stage 4 = next stage 1, often)
     for k in range(n_steps + 1):
         t = k * dt
         # ---- measurement at t_k ----
@@ -227,7 +224,8 @@ def closed_loop(
             cable_geometry(Xm, geom_n, Ln, Un, armsn, Jn)
             jacobian_rate_kernel(Xdm, Ln, Un, armsn, Jdn)
             null_vector_4(Jn, nvec)
-        equivalent_model(Xdm, Jn, Jdn, dyn_n, zero3, Meqn, heqn, hn, qbn)
+            equivalent_mass(Jn, dyn_n, Meqn)
+        equivalent_bias(Xdm, Jn, Jdn, dyn_n, zero3, heqn, hn, qbn)
         # ---- controller ----
         controller_step(
             c_code, c_params, c_state, o1c, o1p, o1s, o2c, o2p, o2s, dt, e, ed, ref[6:9],
@@ -277,8 +275,10 @@ def closed_loop(
         record = k % record_every == 0
         for j in range(substeps):
             ts = t + j * hsub
-            disturbance_wrench(ts, d_sines, d_steps, d_table, d_dt, wext)
-            det = plant_derivative(y, u_apply, wext, geom_t, dyn_t, k1, L, U, arms, J, Jd, Meq, heq, h, qb, rhs)
+            if ts != w_time:
+                disturbance_wrench(ts, d_sines, d_steps, d_table, d_dt, wext)
+                w_time = ts
+            det = plant_rhs(y, u_apply, wext, geom_t, dyn_t, k1, J, Jd, Meq, rhs)
             cable_tensions(y[3:6], k1[3:6], u_apply, J, Jd, dyn_t, tau)
             any_slack = False
             any_over = False
@@ -353,15 +353,17 @@ def closed_loop(
             # RK4 stages 2-4 (stage 1 is k1 above)
             for c in range(6):
                 ytmp[c] = y[c] + 0.5 * hsub * k1[c]
-            disturbance_wrench(ts + 0.5 * hsub, d_sines, d_steps, d_table, d_dt, wext)
-            plant_derivative(ytmp, u_apply, wext, geom_t, dyn_t, k2, L, U, arms, J, Jd, Meq, heq, h, qb, rhs)
+            w_time = ts + 0.5 * hsub
+            disturbance_wrench(w_time, d_sines, d_steps, d_table, d_dt, wext)
+            plant_rhs(ytmp, u_apply, wext, geom_t, dyn_t, k2, J, Jd, Meq, rhs)
             for c in range(6):
                 ytmp[c] = y[c] + 0.5 * hsub * k2[c]
-            plant_derivative(ytmp, u_apply, wext, geom_t, dyn_t, k3, L, U, arms, J, Jd, Meq, heq, h, qb, rhs)
+            plant_rhs(ytmp, u_apply, wext, geom_t, dyn_t, k3, J, Jd, Meq, rhs)
             for c in range(6):
                 ytmp[c] = y[c] + hsub * k3[c]
-            disturbance_wrench(ts + hsub, d_sines, d_steps, d_table, d_dt, wext)
-            det = plant_derivative(ytmp, u_apply, wext, geom_t, dyn_t, k4, L, U, arms, J, Jd, Meq, heq, h, qb, rhs)
+            w_time = ts + hsub
+            disturbance_wrench(w_time, d_sines, d_steps, d_table, d_dt, wext)
+            det = plant_rhs(ytmp, u_apply, wext, geom_t, dyn_t, k4, J, Jd, Meq, rhs)
             for c in range(6):
                 y[c] += hsub / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])
             reason = 0
@@ -500,8 +502,7 @@ def simulate(experiment: Experiment) -> Result:
     acc = np.zeros(NACC)
     lo = nominal.tension_min + exp.allocation.margin
     hi = nominal.tension_max
-    start = time.perf_counter()
-    got = closed_loop(
+    args = (
         n, dt, sim.substeps, sim.record_every,
         geom_t, dyn_t, geom_n, dyn_n, J0, jac == "constant",
         traj_code, traj_params, traj_table,
@@ -513,8 +514,24 @@ def simulate(experiment: Experiment) -> Result:
         rec["t"], rec["X"], rec["Xdot"], rec["ref"], rec["u"], rec["tension"], rec["s"], rec["w"], rec["lam"],
         events, counters, acc,
     )  # fmt: skip
+    # Load (or compile) the machine code before the clock starts: wall_time is the loop alone.
+    loaded = time.perf_counter()
+    _load_kernel(closed_loop, args)
+    start = time.perf_counter()
+    got = closed_loop(*args)
     wall = time.perf_counter() - start
-    return _make_result(exp, rec, got, events, counters, acc, wall)
+    result = _make_result(exp, rec, got, events, counters, acc, wall)
+    result.info["load_time"] = start - loaded
+    return result
+
+
+def _load_kernel(dispatcher, args) -> None:
+    """Give ``dispatcher`` its machine code (from the disk cache, or by compiling) before the
+    first call in a process, so that wall_time does not include the cache load. Later calls
+    find it loaded (the loop's argument types never change) and skip this.
+    """
+    if not dispatcher.overloads:
+        dispatcher.compile(tuple(typeof(a) for a in args))
 
 
 def _make_result(exp, rec, got, events, counters, acc, wall) -> Result:

@@ -1,0 +1,128 @@
+"""``python -m benchmarks [--quick] [--out FILE]``: run the suite, print a table, write JSON.
+
+The JSON (default benchmarks/results/latest.json) holds the machine, the command, every row
+and the fractional benchmark's rows; a Markdown copy of the table goes next to it (.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from benchmarks.closed_loop import SUITE
+from benchmarks.machine import machine_info
+
+HERE = Path(__file__).resolve().parent
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, bool) or value is None:
+        return "" if value is None else ("yes" if value else "NO")
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "n/a"
+        if value == 0 or 0.01 <= abs(value) < 1e5:
+            return f"{value:.3g}" if abs(value) < 100 else f"{value:,.0f}"
+        return f"{value:.3g}"
+    return str(value)
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    lines = ["| group | benchmark | value | unit | target | meets |", "|---|---|---:|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['group']} | {r['name']} | {_fmt(r['value'])} | {r['unit']} "
+            f"| {r.get('target', '')} | {_fmt(r.get('meets'))} |"
+        )
+    return "\n".join(lines)
+
+
+def text_table(rows: list[dict[str, Any]]) -> str:
+    cols = [
+        [r["group"] for r in rows],
+        [r["name"] for r in rows],
+        [_fmt(r["value"]) for r in rows],
+        [r["unit"] for r in rows],
+        [r.get("target", "") for r in rows],
+        [_fmt(r.get("meets")) for r in rows],
+    ]
+    heads = ["group", "benchmark", "value", "unit", "target", "meets"]
+    widths = [max(len(h), *(len(c) for c in col)) for h, col in zip(heads, cols, strict=True)]
+    out = ["  ".join(h.ljust(w) for h, w in zip(heads, widths, strict=True))]
+    out.append("  ".join("-" * w for w in widths))
+    for i in range(len(rows)):
+        cells = [col[i] for col in cols]
+        out.append(
+            "  ".join(c.rjust(w) if j == 2 else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths, strict=True)))
+        )
+    return "\n".join(out)
+
+
+def fractional_rows(quick: bool) -> tuple[list[dict[str, Any]], str]:
+    try:
+        from benchmarks import fractional  # written with the fractional operators (its own issue)
+    except ImportError:
+        return [], "benchmarks/fractional.py not found: fractional benchmark skipped"
+    return list(fractional.run(quick)), ""
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    parser.add_argument("--quick", action="store_true", help="fewer repeats, shorter long run, no cold compile")
+    parser.add_argument("--out", type=Path, default=HERE / "results" / "latest.json", help="JSON file to write")
+    args = parser.parse_args(argv)
+    started = time.perf_counter()
+    info = machine_info()
+    print(f"machine: {info['cpu']}, {info['cores']} cores, numpy {info['numpy']}, numba {info['numba']}")
+    rows: list[dict[str, Any]] = []
+    for bench in SUITE:
+        t = time.perf_counter()
+        got = bench(args.quick)
+        rows.extend(got)
+        print(f"  {bench.__name__}: {time.perf_counter() - t:.1f} s", file=sys.stderr)
+    frac, note = fractional_rows(args.quick)
+    print()
+    print(text_table(rows))
+    if frac:
+        print("\nfractional operators (benchmarks/fractional.py):")
+        keys = list(dict.fromkeys(k for r in frac for k in r))
+        print("  " + " | ".join(keys))
+        for r in frac:
+            print("  " + " | ".join(_fmt(r.get(k, "")) for k in keys))
+    elif note:
+        print("\n" + note)
+    command = "python -m benchmarks" + (" --quick" if args.quick else "")
+    try:
+        info["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        pass
+    doc = {
+        "command": command,
+        "quick": args.quick,
+        "machine": info,
+        "seconds": round(time.perf_counter() - started, 1),
+        "rows": rows,
+        "fractional": frac,
+        "notes": [note] if note else [],
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(doc, indent=2, default=float) + "\n")
+    tmp.replace(args.out)
+    md = (
+        f"Measured with `{command}` on {info['cpu']} ({info['cores']} cores), "
+        f"numpy {info['numpy']}, numba {info['numba']}.\n\n" + markdown(rows) + "\n"
+    )
+    args.out.with_suffix(".md").write_text(md)
+    print(f"\nwritten: {args.out} and {args.out.with_suffix('.md')}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

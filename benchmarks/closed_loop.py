@@ -1,0 +1,340 @@
+"""Closed-loop benchmarks: cost per control step, real-time factor, compile and load time,
+run-length scaling, batch throughput, the plant alone.
+
+Every number is measured here, now, on this machine: medians of repeats, configurations
+timed side by side (round robin) so that a change of machine load hits them all. The
+loop's own time is ``Result.wall_time`` (the compiled loop alone, machine code loaded
+before the clock starts); ``simulate()`` adds the Python set-up around it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from cdprlab.experiment import load_experiment
+from cdprlab.simulation import simulate
+
+Row = dict[str, Any]
+NO_CHECK = {"simulation.check_workspace": False}
+
+
+def row(group: str, name: str, value: float, unit: str, target: str = "", ok: bool | None = None, **extra: Any) -> Row:
+    return {"group": group, "name": name, "value": value, "unit": unit, "target": target, "meets": ok, **extra}
+
+
+def _median(xs: list[float]) -> float:
+    return float(statistics.median(xs))
+
+
+def _side_by_side(configs: dict[str, Any], repeats: int) -> dict[str, dict[str, float]]:
+    """Run each experiment once to warm up, then ``repeats`` rounds of all of them in turn."""
+    loop: dict[str, list[float]] = {k: [] for k in configs}
+    total: dict[str, list[float]] = {k: [] for k in configs}
+    for exp in configs.values():
+        simulate(exp)
+    for _ in range(repeats):
+        for key, exp in configs.items():
+            start = time.perf_counter()
+            result = simulate(exp)
+            total[key].append(time.perf_counter() - start)
+            loop[key].append(result.wall_time)
+            if not result.completed:
+                raise RuntimeError(f"benchmark run {key} did not complete: {result.message}")
+    out = {}
+    for key, exp in configs.items():
+        sim = exp.simulation
+        steps = sim.n_steps
+        out[key] = {
+            "loop_s": _median(loop[key]),
+            "simulate_s": _median(total[key]),
+            "steps": steps,
+            "substeps": sim.substeps,
+            "duration": sim.duration,
+            "spread": (max(loop[key]) - min(loop[key])) / _median(loop[key]),
+        }
+    return out
+
+
+def control_step_costs(quick: bool) -> list[Row]:
+    """paper-case2, 10 s at 1 kHz, 1 and 10 plant sub-steps, fast-l1 and l1; paper-hold; paper-case1."""
+    configs = {
+        "paper-case2, fast-l1, 1 sub-step": load_experiment("paper-case2", NO_CHECK),
+        "paper-case2, fast-l1, 10 sub-steps": load_experiment(
+            "paper-case2", {**NO_CHECK, "simulation.plant_substeps": 10}
+        ),
+        "paper-case2, l1, 1 sub-step": load_experiment(
+            "paper-case2", {**NO_CHECK, "controller.fractional_method": "l1"}
+        ),
+        "paper-case2, l1, 10 sub-steps": load_experiment(
+            "paper-case2", {**NO_CHECK, "controller.fractional_method": "l1", "simulation.plant_substeps": 10}
+        ),
+        "paper-case1 (alpha = 1), 1 sub-step": load_experiment("paper-case1", NO_CHECK),
+        "paper-hold (open loop), 1 sub-step": load_experiment("paper-hold", NO_CHECK),
+        "paper-hold (open loop), 10 sub-steps": load_experiment(
+            "paper-hold", {**NO_CHECK, "simulation.plant_substeps": 10}
+        ),
+    }
+    m = _side_by_side(configs, 3 if quick else 9)
+    targets = {
+        "paper-case2, fast-l1, 1 sub-step": 1000.0,
+        "paper-case2, fast-l1, 10 sub-steps": 200.0,
+    }
+    rows: list[Row] = []
+    for key, r in m.items():
+        per_step = r["loop_s"] / r["steps"]
+        rtf = r["duration"] / r["loop_s"]
+        goal = targets.get(key)
+        rows.append(row("control step", key, per_step * 1e6, "us/step", spread=round(r["spread"], 3)))
+        rows.append(
+            row(
+                "real-time factor",
+                key,
+                rtf,
+                "x real time",
+                f">= {goal:g}" if goal else "",
+                (rtf >= goal) if goal else None,
+                loop_ms=round(r["loop_s"] * 1e3, 3),
+                simulate_ms=round(r["simulate_s"] * 1e3, 3),
+            )
+        )
+    # the plant alone: the extra 9 RK4 steps per control period of the 10 sub-step runs
+    for base, ten in (
+        ("paper-hold (open loop), 1 sub-step", "paper-hold (open loop), 10 sub-steps"),
+        ("paper-case2, fast-l1, 1 sub-step", "paper-case2, fast-l1, 10 sub-steps"),
+    ):
+        a, b = m[base], m[ten]
+        rk4 = (b["loop_s"] - a["loop_s"]) / (9 * a["steps"])
+        rows.append(row("plant", f"one RK4 step (4 plant evaluations), {base.split(',')[0]}", rk4 * 1e9, "ns"))
+    c2, c1 = m["paper-case2, fast-l1, 1 sub-step"], m["paper-case1 (alpha = 1), 1 sub-step"]
+    rows.append(
+        row(
+            "control step",
+            "fast-l1 Caputo terms in the loop (case2 - case1)",
+            (c2["loop_s"] - c1["loop_s"]) / c2["steps"] * 1e9,
+            "ns/step",
+        )
+    )
+    key = "paper-case2, fast-l1, 1 sub-step"
+    rows.append(
+        row(
+            "python",
+            "simulate() set-up around the loop (workspace check off)",
+            (m[key]["simulate_s"] - m[key]["loop_s"]) * 1e3,
+            "ms",
+        )
+    )
+    return rows
+
+
+def workspace_check_cost(quick: bool) -> list[Row]:
+    """The wrench-feasibility check simulate() runs before the loop (on by default)."""
+    from cdprlab.workspace import check_path
+
+    exp = load_experiment("paper-case2")
+    check_path(exp)
+    times = []
+    for _ in range(2 if quick else 5):
+        start = time.perf_counter()
+        check_path(exp)
+        times.append(time.perf_counter() - start)
+    return [row("python", "workspace check of paper-case2 (10 s path, 100 Hz)", _median(times) * 1e3, "ms")]
+
+
+def run_length(quick: bool) -> list[Row]:
+    """Cost per control step of a 600 s run against a 10 s run (same settings)."""
+    long_s = 120.0 if quick else 600.0
+    configs = {
+        "10 s": load_experiment("paper-case2", {**NO_CHECK, "simulation.duration": 10.0}),
+        f"{long_s:g} s": load_experiment("paper-case2", {**NO_CHECK, "simulation.duration": long_s}),
+    }
+    m = _side_by_side(configs, 1 if quick else 3)
+    short = m["10 s"]["loop_s"] / m["10 s"]["steps"]
+    long = m[f"{long_s:g} s"]["loop_s"] / m[f"{long_s:g} s"]["steps"]
+    ratio = long / short
+    return [
+        row("run length", "paper-case2, 10 s run", short * 1e6, "us/step"),
+        row("run length", f"paper-case2, {long_s:g} s run", long * 1e6, "us/step"),
+        row("run length", f"{long_s:g} s / 10 s cost per step", ratio, "ratio", "<= 1.1", ratio <= 1.1),
+    ]
+
+
+_PROBE = r"""
+import json, time
+t0 = time.perf_counter()
+from cdprlab.experiment import load_experiment
+from cdprlab.simulation import simulate
+t1 = time.perf_counter()
+exp = load_experiment("paper-case2")
+r = simulate(exp)
+t2 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "load_or_compile_s": r.info["load_time"], "loop_s": r.wall_time,
+                  "to_loop_start_s": t2 - t0 - r.wall_time}))
+"""
+
+
+def _probe(cache_dir: str) -> dict[str, float]:
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
+    start = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, check=True)
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    out["process_s"] = time.perf_counter() - start
+    return out
+
+
+def compile_and_load(quick: bool) -> list[Row]:
+    """Cold: a fresh process with an empty numba cache. Warm: a fresh process, cache filled."""
+    rows: list[Row] = []
+    with tempfile.TemporaryDirectory(prefix="cdprlab-numba-cache-") as cache:
+        if quick:
+            _probe(cache)  # fill the cache, not reported in --quick
+        else:
+            cold = _probe(cache)
+            rows.append(
+                row("compile", "cold: compile the loop and its kernels (empty cache)", cold["load_or_compile_s"], "s")
+            )
+            rows.append(row("compile", "cold: fresh process until the loop starts", cold["to_loop_start_s"], "s"))
+        warm = [_probe(cache) for _ in range(2 if quick else 3)]
+    load = _median([w["load_or_compile_s"] for w in warm])
+    start = _median([w["to_loop_start_s"] for w in warm])
+    imp = _median([w["import_s"] for w in warm])
+    rows.append(row("compile", "warm: load the loop from the cache", load, "s"))
+    rows.append(row("compile", "warm: import cdprlab (fresh process)", imp, "s"))
+    rows.append(
+        row(
+            "compile",
+            "warm: fresh process until the loop starts (import, load, workspace check)",
+            start,
+            "s",
+            "< 1",
+            start < 1.0,
+        )
+    )
+    rows.append(
+        row(
+            "compile",
+            "warm: whole process (python -c ... simulate paper-case2)",
+            _median([w["process_s"] for w in warm]),
+            "s",
+        )
+    )
+    return rows
+
+
+def cli_run(quick: bool) -> list[Row]:
+    """The second ``cdprlab run paper-case2`` in a fresh process (cache warm), writing its folder."""
+    exe = Path(sys.executable).with_name("cdprlab")
+    if not exe.exists():
+        return [row("compile", "cdprlab run (CLI not installed next to python)", float("nan"), "s")]
+    times = []
+    with tempfile.TemporaryDirectory(prefix="cdprlab-bench-run-") as tmp:
+        for i in range(1 + (1 if quick else 3)):
+            start = time.perf_counter()
+            subprocess.run([str(exe), "run", "paper-case2", "--out", f"{tmp}/r{i}"], capture_output=True, check=True)
+            if i > 0:
+                times.append(time.perf_counter() - start)
+    return [row("compile", "cdprlab run paper-case2 --out DIR, whole process (second run)", _median(times), "s")]
+
+
+def batch(quick: bool) -> list[Row]:
+    """Runs per second of simulate_many (paper-case2, 10 s, 1 sub-step) on 1 and 2 processes."""
+    try:
+        from cdprlab.batch import simulate_many
+    except ImportError:
+        simulate_many = None
+    n = 40 if quick else 200
+    exp = load_experiment("paper-case2")
+    rows: list[Row] = []
+    rates: dict[int, float] = {}
+
+    def timed(fn: Callable[[], Any]) -> float:
+        start = time.perf_counter()
+        fn()
+        return time.perf_counter() - start
+
+    for workers in (0, 1, 2):
+        if simulate_many is None:
+            if workers == 0:
+                continue
+            with ProcessPoolExecutor(workers) as pool:
+                list(pool.map(simulate, [exp] * (2 * workers)))  # warm the workers
+                dt = timed(lambda pool=pool: list(pool.map(simulate, [exp] * n)))
+            label = f"ProcessPoolExecutor over simulate, {workers} process(es)"
+        elif workers == 0:
+            simulate_many(exp, [{}] * 4)
+            dt = timed(lambda: simulate_many(exp, [{}] * n))
+            label = "simulate_many, in this process (default executor)"
+        else:
+            with ProcessPoolExecutor(workers) as pool:
+                simulate_many(exp, [{}] * (2 * workers), executor=pool)  # warm the workers
+                dt = timed(lambda pool=pool: simulate_many(exp, [{}] * n, executor=pool))
+            label = f"simulate_many, ProcessPoolExecutor({workers})"
+        rates[workers] = n / dt
+        rows.append(row("batch", label, n / dt, "runs/s", runs=n))
+    if 1 in rates and 2 in rates:
+        speedup = rates[2] / rates[1]
+        rows.append(row("batch", "2 processes / 1 process", speedup, "ratio", ">= 1.8", speedup >= 1.8))
+        rows.append(
+            row(
+                "batch",
+                "10,000 runs on 2 processes (extrapolated)",
+                10000 / rates[2],
+                "s",
+                "< 60",
+                10000 / rates[2] < 60,
+            )
+        )
+    return rows
+
+
+def caputo_kernel(quick: bool) -> list[Row]:
+    """The Caputo kernel alone, 3 channels, as the controller uses it (fast-l1 against l1)."""
+    import numpy as np
+
+    from cdprlab.fractional import Caputo
+    from cdprlab.fractional.operators import caputo_run
+
+    n = 10_000
+    xs = np.ascontiguousarray(np.sin(np.arange(n)[:, None] * 1e-3 * np.array([1.0, 1.3, 0.7])))
+    rows = []
+    for method in ("fast-l1", "l1"):
+        op = Caputo(0.8, 1e-3, channels=3, method=method, horizon=n + 2)
+        outs = np.empty_like(xs)
+        caputo_run(op.code, op.params, op.fresh_state(), xs, outs)
+        times = []
+        for _ in range(3 if quick else 7):
+            state = op.fresh_state()
+            start = time.perf_counter()
+            caputo_run(op.code, op.params, state, xs, outs)
+            times.append(time.perf_counter() - start)
+        extra = {"exponentials": op.size} if method == "fast-l1" else {"history": n}
+        rows.append(
+            row(
+                "caputo",
+                f"{method}, alpha = 0.8, 10^4 steps",
+                _median(times) / (3 * n) * 1e9,
+                "ns/channel-step",
+                **extra,
+            )
+        )
+    return rows
+
+
+SUITE: list[Callable[[bool], list[Row]]] = [
+    control_step_costs,
+    run_length,
+    caputo_kernel,
+    workspace_check_cost,
+    compile_and_load,
+    cli_run,
+    batch,
+]
