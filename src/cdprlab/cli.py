@@ -72,10 +72,12 @@ def print_summary(result, out: Path | None) -> None:
     cond = paper_conditions(result.experiment)
     if cond:
         sw, mat = cond["switching_gain_43"], cond["matignon_48"]
+        ok43 = "satisfied" if sw["satisfied"] else "NOT satisfied"
+        ok48 = "satisfied" if mat["satisfied"] else "NOT satisfied"
         console.print(
-            f"eq. (43): lambda_min(K) = {sw['lambda_min_K']:.3g} vs estimated Delta_max = {sw['delta_max_estimate']:.3g}"
-            f" -> {'satisfied' if sw['satisfied'] else 'NOT satisfied'};  eq. (48): min |arg eig(-Lambda)| = "
-            f"{mat['min_abs_arg']:.3g} > alpha pi/2 = {mat['bound']:.3g} -> {'satisfied' if mat['satisfied'] else 'NOT satisfied'}"
+            f"eq. (43): lambda_min(K) = {sw['lambda_min_K']:.3g} vs estimated Delta_max = "
+            f"{sw['delta_max_estimate']:.3g} -> {ok43};  eq. (48): min |arg eig(-Lambda)| = "
+            f"{mat['min_abs_arg']:.3g} > alpha pi/2 = {mat['bound']:.3g} -> {ok48}"
         )
     if out is not None:
         console.print(f"results written to [bold]{out}[/bold]")
@@ -129,6 +131,11 @@ def reproduce_paper(
     start = time.perf_counter()
     folder = reproduce(out, parse_sets(set_), quick=quick, console=console)
     console.print(f"report: [bold]{folder / 'report.html'}[/bold]  (total {time.perf_counter() - start:.1f} s)")
+
+
+from cdprlab.studies.cli import register as _register_studies  # noqa: E402  (commands defined in studies/)
+
+_register_studies(app)
 
 
 def main() -> None:

@@ -24,7 +24,10 @@ METRICS = {
     "effort": "control effort sum |u|^2 h (N^2 m^2 s)",
     "chattering": "total variation of u, sum |u_k+1 - u_k|_1 (N m)",
     "hf_share": "share of the power of u - mean(u) above the cut-off",
-    "tension_min": "lowest cable tension (N)",
+    "tension_min": (
+        "lowest cable tension of eq. (13) (N); below t_min the cable is slack and the rigid-cable model no longer "
+        "holds (a negative value is what the rigid model computes; such samples count as slack)"
+    ),
     "tension_max": "highest cable tension (N)",
     "slack_share": "share of control samples with a cable below t_min",
     "infeasible_steps": "control steps whose allocation had no admissible internal force",
