@@ -103,3 +103,22 @@ def test_power_balance_of_the_simulated_plant():
     change = energy - energy[0]
     assert np.abs(change).max() > 1e-3  # the test has something to measure
     np.testing.assert_allclose(change, work, atol=2e-3 * np.abs(change).max())
+
+
+def test_unactuated_platform_falls_with_the_equivalent_mass_and_the_run_stops_at_the_frame():
+    """u = 0, no damping: the platform accelerates by -M_eq^-1 h_eq (gravity against platform plus reflected
+    rotor inertia), leaves the frame, and the run ends with a divergence event keeping the data so far."""
+    exp = load_experiment("paper-hold", {"controller.type": "none", "simulation.duration": 3.0,
+                                         "simulation.plant_substeps": 4, "robot.motor_damping": 0.0})  # fmt: skip
+    res = simulate(exp)
+    assert res.status == "diverged" and "left the frame" in res.message
+    assert [e["kind"] for e in res.events if e["kind"] == "diverged"] == ["diverged"]
+    assert 100 < len(res.t) < 3001
+    assert res.X[-1, 1] < -0.9
+    robot = exp.robot
+    J = robot.jacobian(np.zeros(3))
+    r, Im = robot.drum_radius, robot.actuator_inertia
+    Meq = r * np.diag([robot.mass, robot.mass, robot.inertia]) + Im / r * J.T @ J
+    a0 = np.linalg.solve(Meq, -r * np.array([0.0, robot.mass * 9.8, 0.0]))
+    k = 20  # 20 ms: the pose has barely changed
+    np.testing.assert_allclose(res.X[k], 0.5 * a0 * res.t[k] ** 2, rtol=1e-3, atol=1e-9)
