@@ -249,8 +249,8 @@ def simulate_many(
     unknown = [m for m in names if m not in METRICS]
     if unknown:
         raise ConfigError("simulate_many", "metrics", f"unknown metric {unknown[0]!r} (known: {', '.join(METRICS)})")
-    exps = [experiments] if isinstance(experiments, Experiment | str | Path) else list(experiments)
-    exps = [e if isinstance(e, Experiment) else load_experiment(e) for e in exps]
+    given = [experiments] if isinstance(experiments, Experiment | str | Path) else list(experiments)
+    exps: list[Experiment] = [e if isinstance(e, Experiment) else load_experiment(e) for e in given]
     if isinstance(overrides, Mapping) or overrides is None:
         per_run = [dict(overrides or {})] * len(exps)
     else:

@@ -1,0 +1,117 @@
+"""The study commands of the CLI: ``cdprlab sweep``, ``cdprlab montecarlo``, ``cdprlab tune``.
+
+Thin: parse options, build the executor, show a progress bar; the work is in cdprlab.studies.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from cdprlab.errors import ConfigError
+
+console = Console()
+
+StudyArg = Annotated[str, typer.Argument(help="study preset name (src/cdprlab/data/studies) or TOML file")]
+OutOpt = Annotated[Path, typer.Option("--out", help="output folder (resumed if it holds this study)")]
+WorkersOpt = Annotated[
+    int, typer.Option("--workers", help="worker processes of the embedded Dask LocalCluster (0: run in this process)")
+]
+SchedulerOpt = Annotated[str | None, typer.Option("--scheduler", help="address of an existing Dask scheduler")]
+SchedulerFileOpt = Annotated[Path | None, typer.Option("--scheduler-file", help="scheduler file of a Dask cluster")]
+DashboardOpt = Annotated[bool, typer.Option("--dashboard", help="serve the Dask dashboard of the local cluster")]
+FreshOpt = Annotated[bool, typer.Option("--fresh", help="discard the results already in --out and start over")]
+TimeoutOpt = Annotated[float, typer.Option("--timeout", help="seconds to wait for --scheduler / --scheduler-file")]
+
+
+def _progress() -> Progress:
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("runs  {task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TextColumn("eta"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
+    )
+
+
+def _run(kind: str, study_name: str, out: Path, workers, scheduler, scheduler_file, dashboard, fresh, timeout) -> None:
+    from cdprlab.studies import load_study, open_executor, run_study, run_tune
+
+    study = load_study(study_name)
+    wanted = {"sweep": ("sweep", "montecarlo"), "montecarlo": ("montecarlo", "sweep"), "tune": ("tune",)}[kind]
+    if study.kind not in wanted:
+        raise ConfigError(study.source, "kind", f"is {study.kind!r}; run it with `cdprlab {study.kind}`")
+    start = time.perf_counter()
+    sched_file = str(scheduler_file) if scheduler_file else None
+    with open_executor(workers, scheduler, sched_file, dashboard, timeout) as (ex, where):
+        console.print(f"{study.name}: {kind} on {where}")
+        with _progress() as bar:
+            task = bar.add_task(study.name, total=None, rate="")
+            first: list[tuple[float, int]] = []
+
+            def progress(done: int, total: int) -> None:
+                now = time.perf_counter()
+                if not first:
+                    first.append((now, done))
+                t0, d0 = first[0]
+                rate = f"{(done - d0) / (now - t0):.1f}/s" if now > t0 and done > d0 else ""
+                bar.update(task, completed=done, total=total, rate=rate)
+
+            runner = run_tune if kind == "tune" else run_study
+            folder = runner(study, out, ex, fresh=fresh, progress=progress)
+    console.print(f"report: [bold]{folder / 'report' / 'report.html'}[/bold]  ({time.perf_counter() - start:.1f} s)")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the study commands to the ``cdprlab`` app."""
+
+    @app.command()
+    def sweep(
+        study: StudyArg,
+        out: OutOpt,
+        workers: WorkersOpt = 2,
+        scheduler: SchedulerOpt = None,
+        scheduler_file: SchedulerFileOpt = None,
+        dashboard: DashboardOpt = False,
+        fresh: FreshOpt = False,
+        timeout: TimeoutOpt = 10.0,
+    ) -> None:
+        """Run a parameter sweep (grid x controllers x samples); resumable."""
+        _run("sweep", study, out, workers, scheduler, scheduler_file, dashboard, fresh, timeout)
+
+    @app.command()
+    def montecarlo(
+        study: StudyArg,
+        out: OutOpt,
+        workers: WorkersOpt = 2,
+        scheduler: SchedulerOpt = None,
+        scheduler_file: SchedulerFileOpt = None,
+        dashboard: DashboardOpt = False,
+        fresh: FreshOpt = False,
+        timeout: TimeoutOpt = 10.0,
+    ) -> None:
+        """Run a Monte Carlo robustness study (uncertain parameters x controllers); resumable."""
+        _run("montecarlo", study, out, workers, scheduler, scheduler_file, dashboard, fresh, timeout)
+
+    @app.command()
+    def tune(
+        study: StudyArg,
+        out: OutOpt,
+        workers: WorkersOpt = 2,
+        scheduler: SchedulerOpt = None,
+        scheduler_file: SchedulerFileOpt = None,
+        dashboard: DashboardOpt = False,
+        fresh: FreshOpt = False,
+        timeout: TimeoutOpt = 10.0,
+    ) -> None:
+        """Tune each controller with CMA-ES on the same scenarios and budget, then validate; resumable."""
+        _run("tune", study, out, workers, scheduler, scheduler_file, dashboard, fresh, timeout)

@@ -1,0 +1,123 @@
+"""The results table on disk: one Parquet file per finished chunk, written atomically.
+
+Layout of an output folder::
+
+    OUT/study.json        fingerprint of the study (study file + resolved base experiment)
+    OUT/study.toml        the study file as it was run
+    OUT/chunks/NAME.parquet   one file per finished chunk (tmp file + os.replace)
+    OUT/report/           the products, written atomically when every chunk is on disk
+
+A chunk file exists whole or not at all, so a study killed at any moment (even SIGKILL)
+and started again finds exactly the chunks that finished and runs only the others: no run
+is lost and none is done twice. A different study against an existing folder is refused
+unless ``fresh`` is given.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+import cdprlab
+from cdprlab.errors import ConfigError
+
+MARKER = "study.json"
+
+
+class ChunkStore:
+    """Per-chunk Parquet files under ``folder/chunks``."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+        self.chunks = self.folder / "chunks"
+
+    @classmethod
+    def open(cls, folder: str | Path, study, fresh: bool = False) -> ChunkStore:
+        """Open (resume) or create the store of ``study`` in ``folder``; refuse a folder of another study."""
+        folder = Path(folder)
+        marker = folder / MARKER
+        fingerprint = study.fingerprint()
+        if folder.exists() and not folder.is_dir():
+            raise ConfigError(str(folder), "", "the output path exists and is not a folder")
+        if marker.is_file():
+            try:
+                stored = json.loads(marker.read_text())
+            except (OSError, ValueError):
+                stored = {}
+            if stored.get("fingerprint") != fingerprint:
+                if not fresh:
+                    raise ConfigError(
+                        study.source,
+                        "",
+                        f"the output folder {folder} holds results of a different study "
+                        f"({stored.get('name', '?')!r} from {stored.get('source', '?')}, changed since); "
+                        "use --fresh to discard them, or choose another --out",
+                    )
+            if fresh:
+                for name in ("chunks", "report"):
+                    shutil.rmtree(folder / name, ignore_errors=True)
+        elif folder.exists() and any(folder.iterdir()):
+            # never clear a folder we did not make, --fresh or not
+            raise ConfigError(
+                study.source,
+                "",
+                f"the output folder {folder} is not empty and holds no study; choose another --out",
+            )
+        store = cls(folder)
+        store.chunks.mkdir(parents=True, exist_ok=True)
+        for tmp in store.chunks.glob(".tmp-*"):
+            tmp.unlink(missing_ok=True)
+        if not marker.is_file() or fresh:
+            info = {
+                "fingerprint": fingerprint,
+                "name": study.name,
+                "kind": study.kind,
+                "source": study.source,
+                "cdprlab_version": cdprlab.__version__,
+            }
+            write_atomic(marker, json.dumps(info, indent=2) + "\n")
+            try:
+                text = Path(study.source).read_text()
+            except OSError:
+                text = ""
+            write_atomic(folder / "study.toml", text)
+        return store
+
+    def path(self, name: str) -> Path:
+        return self.chunks / f"{name}.parquet"
+
+    def has(self, name: str) -> bool:
+        return self.path(name).is_file()
+
+    def done(self) -> set[str]:
+        return {p.name[: -len(".parquet")] for p in self.chunks.glob("*.parquet") if not p.name.startswith(".")}
+
+    def write(self, name: str, rows: list[dict[str, Any]]) -> None:
+        table = pa.Table.from_pylist(rows)
+        tmp = self.chunks / f".tmp-{name}-{os.getpid()}.parquet"
+        pq.write_table(table, tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path(name))
+
+    def read(self, name: str) -> list[dict[str, Any]]:
+        return pq.read_table(self.path(name)).to_pylist()
+
+    def table(self, names: list[str] | None = None) -> pa.Table:
+        names = sorted(self.done()) if names is None else names
+        tables = [pq.read_table(self.path(n)) for n in names]
+        if not tables:
+            return pa.table({})
+        return pa.concat_tables(tables, promote_options="permissive")
+
+
+def write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
