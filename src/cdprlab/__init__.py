@@ -1,5 +1,6 @@
 """cdprlab: model, simulate and control cable-driven parallel robots."""
 
+from cdprlab.batch import simulate_many
 from cdprlab.errors import (
     CdprlabError,
     ConfigError,
@@ -25,5 +26,6 @@ __all__ = [
     "load_experiment",
     "load_robot",
     "simulate",
+    "simulate_many",
     "__version__",
 ]

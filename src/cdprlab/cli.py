@@ -55,6 +55,7 @@ def print_summary(result, out: Path | None) -> None:
     for key in (
         "rmse",
         "max_error",
+        "max_error_tracking",
         "rmse_phi",
         "settling_time",
         "tension_min",

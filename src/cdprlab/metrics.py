@@ -16,7 +16,8 @@ METRICS = {
     "rmse_x": "RMS of e_x (m)",
     "rmse_y": "RMS of e_y (m)",
     "rmse_phi": "RMS of e_phi (rad)",
-    "max_error": "largest position error (m)",
+    "max_error": "largest position error (m); includes the initial offset",
+    "max_error_tracking": "largest position error after the transient (t >= 2 s, or the second half of a shorter run)",
     "iae": "sum |rho| h (m s)",
     "ise": "sum rho^2 h (m^2 s)",
     "itae": "sum t |rho| h (m s^2)",
@@ -59,8 +60,10 @@ def hf_share(u: np.ndarray, dt: float, cutoff: float) -> float:
     return float(spec[freq > cutoff].sum() / total)
 
 
-def compute_metrics(result, settle_threshold: float = 1e-3, hf_cutoff: float = 15.0) -> dict[str, float]:
-    """All metrics of METRICS for one Result."""
+def compute_metrics(
+    result, settle_threshold: float = 1e-3, hf_cutoff: float = 15.0, transient: float = 2.0
+) -> dict[str, float]:
+    """All metrics of METRICS for one Result (``transient``: seconds excluded from max_error_tracking)."""
     acc = result.accumulators
     cnt = result.counters
     n = max(acc["samples"], 1.0)
@@ -73,6 +76,7 @@ def compute_metrics(result, settle_threshold: float = 1e-3, hf_cutoff: float = 1
         "rmse_y": float(np.sqrt(acc["sum_ey2"] / n)),
         "rmse_phi": float(np.sqrt(acc["sum_ephi2"] / n)),
         "max_error": acc["max_error"],
+        "max_error_tracking": float(rho[result.t >= min(transient, 0.5 * duration)].max(initial=0.0)),
         "iae": acc["iae"],
         "ise": acc["ise"],
         "itae": acc["itae"],

@@ -157,5 +157,6 @@ def test_process_pool_gives_the_serial_numbers():
     pooled = run_jobs(jobs, workers=2)
     assert [r.label for r in pooled] == ["a0.7", "a0.9"]
     for s, p in zip(serial, pooled, strict=True):
-        assert s.metrics == p.metrics and s.counters == p.counters
+        np.testing.assert_equal(s.metrics, p.metrics)  # NaN (e.g. no samples after the transient) equals NaN
+        assert s.counters == p.counters
     assert serial[0].metrics["rmse"] != serial[1].metrics["rmse"]  # the override reached the runs

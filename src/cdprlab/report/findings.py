@@ -16,6 +16,7 @@ TIE = 0.01  # two values whose relative difference is below 1 % are called "abou
 LOWER_IS_BETTER: dict[str, tuple[str, float, str]] = {
     "rmse": ("RMSE of the position error", 1e3, "mm"),
     "max_error": ("largest position error", 1e3, "mm"),
+    "max_error_tracking": ("largest position error after t = 2 s", 1e3, "mm"),
     "iae": ("IAE", 1e3, "mm s"),
     "rmse_phi": ("RMSE of the orientation error", 1e3, "mrad"),
     "settling_time": ("settling time (1 mm)", 1.0, "s"),

@@ -44,6 +44,7 @@ TABLE_METRICS: tuple[tuple[str, str, float], ...] = (
     ("rmse", "RMSE (mm)", 1e3),
     ("rmse_phi", "RMSE φ (mrad)", 1e3),
     ("max_error", "max error (mm)", 1e3),
+    ("max_error_tracking", "max error, t >= 2 s (mm)", 1e3),
     ("iae", "IAE (mm s)", 1e3),
     ("settling_time", "settling time (s)", 1.0),
     ("chattering", "chattering (N m)", 1.0),

@@ -336,7 +336,7 @@ def study_from_mapping(data: dict[str, Any], source: str, base_dir: Path, defaul
     samples = _int(data, "samples", 1, source, 1)
     seed = _int(data, "seed", 0, source, 0)
     chunk_size = _int(data, "chunk_size", 10, source, 1)
-    metrics = data.get("metrics", ["rmse", "max_error", "itae", "chattering", "tension_min", "slack_share"])
+    metrics = data.get("metrics", ["rmse", "max_error_tracking", "itae", "chattering", "tension_min", "slack_share"])
     if not isinstance(metrics, list) or not metrics:
         raise ConfigError(source, "metrics", "expected a non-empty list of metric names")
     for m in metrics:
