@@ -88,7 +88,7 @@ def _load_csv(path: Path, source: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CompiledDisturbance:
-    sines: np.ndarray  # (3, 3): amplitude, angular frequency, phase per axis
+    sines: np.ndarray  # (3, 5): amplitude, angular frequency, phase, cos(phase), sin(phase) per axis
     steps: np.ndarray  # (k, 4): time, fx, fy, mz
     table: np.ndarray  # (n, 3) samples from t = 0 at spacing table_dt
     table_dt: float
@@ -96,11 +96,13 @@ class CompiledDisturbance:
 
 def compile_disturbance(dist: Disturbance, duration: float, seed: np.random.SeedSequence) -> CompiledDisturbance:
     parts = dist.components
-    sines = np.zeros((3, 3))
+    sines = np.zeros((3, 5))
     if "sinusoid" in parts:
         sines[:, 0] = dist.amplitude
         sines[:, 1] = 2 * np.pi * np.asarray(dist.frequency)
         sines[:, 2] = dist.phase
+    sines[:, 3] = np.cos(sines[:, 2])
+    sines[:, 4] = np.sin(sines[:, 2])
     steps = np.zeros((0, 4))
     if "step" in parts:
         steps = np.array([[dist.step_time, *dist.step_value]])
@@ -129,12 +131,28 @@ def compile_disturbance(dist: Disturbance, duration: float, seed: np.random.Seed
     return CompiledDisturbance(sines, np.ascontiguousarray(steps), np.ascontiguousarray(table), table_dt)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def disturbance_wrench(t, sines, steps, table, table_dt, out):
-    """w_d(t): the external wrench on the platform (N, N, N m)."""
+    """w_d(t): the external wrench on the platform (N, N, N m).
+
+    The sinusoids are a_k sin(w_k t + p_k) = a_k (sin(w_k t) cos p_k + cos(w_k t) sin p_k)
+    (``sines`` rows: a_k, w_k, p_k, cos p_k, sin p_k), so axes with one frequency share one
+    sine and cosine (the paper's disturbance: one pair per evaluation instead of 3 sines).
+    """
+    w_last = np.nan
+    sn = 0.0
+    cs = 1.0
     for k in range(3):
-        # exactly 0 for a zero amplitude, without the sine (most runs have no sinusoid)
-        out[k] = sines[k, 0] * np.sin(sines[k, 1] * t + sines[k, 2]) if sines[k, 0] != 0.0 else 0.0
+        amplitude = sines[k, 0]
+        if amplitude == 0.0:  # exactly 0, without a sine (most runs have no sinusoid)
+            out[k] = 0.0
+            continue
+        omega = sines[k, 1]
+        if omega != w_last:
+            sn = np.sin(omega * t)
+            cs = np.cos(omega * t)
+            w_last = omega
+        out[k] = amplitude * (sn * sines[k, 3] + cs * sines[k, 4])
     for j in range(steps.shape[0]):
         if t >= steps[j, 0]:
             out[0] += steps[j, 1]

@@ -34,7 +34,7 @@ T_MIN, T_MAX, TORQUE_LIMIT = range(15, 18)
 NDYN = 18
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _coulomb(coefficient, v, vs):
     """Smoothed Coulomb friction coefficient * tanh(v / vs); exactly 0 without evaluating tanh
     when the coefficient is 0 (the default robots), which saves most of the plant's tanh calls."""
@@ -43,7 +43,7 @@ def _coulomb(coefficient, v, vs):
     return coefficient * np.tanh(v / vs)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve3(A, b, out):
     """Solve the 3x3 system A x = b by cofactors; returns det(A)."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
@@ -64,7 +64,7 @@ def solve3(A, b, out):
     return det
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def platform_bias(Xdot, dyn, wext, h):
     """h of eq. (2): gravity, platform friction and T_d = -wext (C = 0)."""
     m = dyn[MASS]
@@ -74,7 +74,7 @@ def platform_bias(Xdot, dyn, wext, h):
     h[2] = dyn[VISC_PHI] * Xdot[2] + _coulomb(dyn[COUL_PHI], Xdot[2], vs) - wext[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def actuator_bias(Xdot, J, Jdot, dyn, qbias):
     """Per cable: I_m r^-1 Jdot Xdot + D r^-1 J Xdot + F_c sgn(qdot) (drum torques)."""
     r = dyn[RADIUS]
@@ -82,21 +82,23 @@ def actuator_bias(Xdot, J, Jdot, dyn, qbias):
     D = dyn[ACT_DAMPING]
     Fc = dyn[ACT_COULOMB]
     vs = dyn[COULOMB_SCALE]
+    inv_r = 1.0 / r
+    k = Im / r
     for i in range(J.shape[0]):
         Ld = J[i, 0] * Xdot[0] + J[i, 1] * Xdot[1] + J[i, 2] * Xdot[2]
         Jdx = Jdot[i, 0] * Xdot[0] + Jdot[i, 1] * Xdot[1] + Jdot[i, 2] * Xdot[2]
-        qdot = Ld / r
-        qbias[i] = Im * Jdx / r + D * qdot + _coulomb(Fc, qdot, vs)
+        qdot = Ld * inv_r
+        qbias[i] = k * Jdx + D * qdot + _coulomb(Fc, qdot, vs)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def equivalent_model(Xdot, J, Jdot, dyn, wext, Meq, heq, h, qbias):
     """M_eq and h_eq of eqs. (15)-(16) for given J and dJ/dt."""
     equivalent_mass(J, dyn, Meq)
     equivalent_bias(Xdot, J, Jdot, dyn, wext, heq, h, qbias)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def equivalent_mass(J, dyn, Meq):
     """M_eq = r M + J^T I_m r^-1 J of eq. (15) (one pass over the cables; symmetric)."""
     k = dyn[ACT_INERTIA] / dyn[RADIUS]
@@ -120,7 +122,7 @@ def equivalent_mass(J, dyn, Meq):
     Meq[1, 2] = Meq[2, 1] = k * s12
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def equivalent_bias(Xdot, J, Jdot, dyn, wext, heq, h, qbias):
     """h_eq = r h + J^T (I_m r^-1 Jdot Xdot + D r^-1 J Xdot + F_c sgn(qdot)) of eq. (16)."""
     r = dyn[RADIUS]
@@ -137,7 +139,7 @@ def equivalent_bias(Xdot, J, Jdot, dyn, wext, heq, h, qbias):
     heq[2] = r * h[2] + a2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forward_dynamics(Xdot, u, J, Jdot, dyn, wext, Xddot, Meq, heq, h, qbias, rhs):
     """Xddot = M_eq^-1 (J^T u - h_eq): eq. (20). Returns det(M_eq)."""
     equivalent_model(Xdot, J, Jdot, dyn, wext, Meq, heq, h, qbias)
@@ -152,7 +154,7 @@ def forward_dynamics(Xdot, u, J, Jdot, dyn, wext, Xddot, Meq, heq, h, qbias, rhs
     return solve3(Meq, rhs, Xddot)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
     """Eq. (13): tau = (I_m qddot + D qdot + F_c sgn(qdot) - u) / r."""
     r = dyn[RADIUS]
@@ -160,6 +162,7 @@ def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
     D = dyn[ACT_DAMPING]
     Fc = dyn[ACT_COULOMB]
     vs = dyn[COULOMB_SCALE]
+    inv_r = 1.0 / r
     for i in range(J.shape[0]):
         Ld = J[i, 0] * Xdot[0] + J[i, 1] * Xdot[1] + J[i, 2] * Xdot[2]
         Ldd = (
@@ -170,9 +173,9 @@ def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
             + Jdot[i, 1] * Xdot[1]
             + Jdot[i, 2] * Xdot[2]
         )
-        qdot = Ld / r
-        qddot = Ldd / r
-        tension[i] = (Im * qddot + D * qdot + _coulomb(Fc, qdot, vs) - u[i]) / r
+        qdot = Ld * inv_r
+        qddot = Ldd * inv_r
+        tension[i] = (Im * qddot + D * qdot + _coulomb(Fc, qdot, vs) - u[i]) * inv_r
 
 
 class PlantWork:
@@ -191,7 +194,7 @@ class PlantWork:
         self.rhs = np.empty(3)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plant_derivative(y, u, wext, geom, dyn, dy, lengths, units, arms, J, Jdot, Meq, heq, h, qbias, rhs):
     """d/dt [X, Xdot] of the true plant with the full J(X). Returns det(M_eq)."""
     X = y[0:3]
@@ -206,7 +209,7 @@ def plant_derivative(y, u, wext, geom, dyn, dy, lengths, units, arms, J, Jdot, M
     return det
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plant_tensions(y, u, wext, geom, dyn, tension, dy, lengths, units, arms, J, Jdot, Meq, heq, h, qbias, rhs):
     """Cable tensions (eq. 13) at state y under input u; also fills dy. Returns the shortest cable."""
     plant_derivative(y, u, wext, geom, dyn, dy, lengths, units, arms, J, Jdot, Meq, heq, h, qbias, rhs)
@@ -218,16 +221,17 @@ def plant_tensions(y, u, wext, geom, dyn, tension, dy, lengths, units, arms, J, 
     return shortest
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
     """The same d/dt [X, Xdot] as :func:`plant_derivative`, fused into one pass over the cables.
 
     This is the closed loop's plant evaluation (4 per RK4 step). It computes, per cable, the
     geometry and J (kinematics.cable_geometry), dJ/dt (kinematics.jacobian_rate_kernel), the
     drive bias of eq. (16) (actuator_bias) and the sums J^T J, J^T qbias, J^T u with scalar
-    accumulators, then eqs. (15), (16) and (20). Every expression is written in the same
-    order as in the modular kernels, so the result is bit for bit the same (a test checks it);
-    it is ~2.5x faster because no intermediate arrays are written and read back. Fills
+    accumulators, then eqs. (15), (16) and (20) with solve3's cofactors written for the
+    symmetric M_eq. Every expression is written in the same order as in the modular kernels
+    (one reciprocal of L and of r, multiplied), so the result is bit for bit the same (a test
+    checks it); it is faster because no intermediate arrays are written and read back. Fills
     ``J`` and ``Jdot`` (for :func:`cable_tensions`), ``Meq`` and ``rhs = J^T u - h_eq``;
     returns det(M_eq).
     """
@@ -242,6 +246,8 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
     D = dyn[ACT_DAMPING]
     Fc = dyn[ACT_COULOMB]
     vs = dyn[COULOMB_SCALE]
+    inv_r = 1.0 / r
+    k = Im / r
     c = np.cos(phi)
     s = np.sin(phi)
     s00 = s01 = s02 = s11 = s12 = s22 = 0.0  # J^T J
@@ -254,12 +260,9 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
         lx = geom[i, 0] - x - rbx
         ly = geom[i, 1] - yp - rby
         L = np.sqrt(lx * lx + ly * ly)
-        if L > 0.0:
-            ux = lx / L
-            uy = ly / L
-        else:
-            ux = 0.0
-            uy = 0.0
+        inv_L = 1.0 / L if L > 0.0 else 0.0
+        ux = lx * inv_L
+        uy = ly * inv_L
         j0 = -ux
         j1 = -uy
         j2 = -(rbx * uy - rby * ux)
@@ -269,8 +272,8 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
         dlx = -(vx + drbx)
         dly = -(vy + drby)
         proj = ux * dlx + uy * dly
-        dux = (dlx - ux * proj) / L
-        duy = (dly - uy * proj) / L
+        dux = (dlx - ux * proj) * inv_L
+        duy = (dly - uy * proj) * inv_L
         d0 = -dux
         d1 = -duy
         d2 = -(drbx * uy + rbx * duy - drby * ux - rby * dux)
@@ -283,8 +286,8 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
         # drive bias (actuator_bias)
         Ld = j0 * vx + j1 * vy + j2 * w
         Jdx = d0 * vx + d1 * vy + d2 * w
-        qdot = Ld / r
-        q = Im * Jdx / r + D * qdot + _coulomb(Fc, qdot, vs)
+        qdot = Ld * inv_r
+        q = k * Jdx + D * qdot + _coulomb(Fc, qdot, vs)
         s00 += j0 * j0
         s01 += j0 * j1
         s02 += j0 * j2
@@ -299,22 +302,42 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
         f1 += j1 * ui
         f2 += j2 * ui
     # eq. (15) (equivalent_mass)
-    k = Im / r
-    Meq[0, 0] = k * s00 + r * dyn[MASS]
-    Meq[1, 1] = k * s11 + r * dyn[MASS]
-    Meq[2, 2] = k * s22 + r * dyn[INERTIA]
-    Meq[0, 1] = Meq[1, 0] = k * s01
-    Meq[0, 2] = Meq[2, 0] = k * s02
-    Meq[1, 2] = Meq[2, 1] = k * s12
+    m00 = k * s00 + r * dyn[MASS]
+    m11 = k * s11 + r * dyn[MASS]
+    m22 = k * s22 + r * dyn[INERTIA]
+    m01 = k * s01
+    m02 = k * s02
+    m12 = k * s12
+    Meq[0, 0] = m00
+    Meq[1, 1] = m11
+    Meq[2, 2] = m22
+    Meq[0, 1] = Meq[1, 0] = m01
+    Meq[0, 2] = Meq[2, 0] = m02
+    Meq[1, 2] = Meq[2, 1] = m12
     # eq. (2) (platform_bias), eq. (16) and the right-hand side of eq. (20)
     m = dyn[MASS]
     h0 = -m * dyn[GX] + dyn[VISC_X] * vx + _coulomb(dyn[COUL_X], vx, vs) - wext[0]
     h1 = -m * dyn[GY] + dyn[VISC_Y] * vy + _coulomb(dyn[COUL_Y], vy, vs) - wext[1]
     h2 = dyn[VISC_PHI] * w + _coulomb(dyn[COUL_PHI], w, vs) - wext[2]
-    rhs[0] = f0 - (r * h0 + b0)
-    rhs[1] = f1 - (r * h1 + b1)
-    rhs[2] = f2 - (r * h2 + b2)
+    r0 = f0 - (r * h0 + b0)
+    r1 = f1 - (r * h1 + b1)
+    r2 = f2 - (r * h2 + b2)
+    rhs[0] = r0
+    rhs[1] = r1
+    rhs[2] = r2
+    # eq. (20): solve3 on the symmetric M_eq (the same cofactors, products in the same order)
+    c00 = m11 * m22 - m12 * m12
+    c01 = m12 * m02 - m01 * m22
+    c02 = m01 * m12 - m11 * m02
+    det = m00 * c00 + m01 * c01 + m02 * c02
+    inv = 1.0 / det
+    c11 = m00 * m22 - m02 * m02
+    c12 = m01 * m02 - m00 * m12
+    c22 = m00 * m11 - m01 * m01
     dy[0] = vx
     dy[1] = vy
     dy[2] = w
-    return solve3(Meq, rhs, dy[3:6])
+    dy[3] = (c00 * r0 + c01 * r1 + c02 * r2) * inv
+    dy[4] = (c01 * r0 + c11 * r1 + c12 * r2) * inv
+    dy[5] = (c02 * r0 + c12 * r1 + c22 * r2) * inv
+    return det

@@ -21,7 +21,7 @@ from numba import njit
 from cdprlab.errors import KinematicsError
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cable_geometry(X, geom, lengths, units, moment_arms, J):
     """Fill cable lengths (m), unit vectors (m, 2), rotated attachments R b_i (m, 2) and J (m, 3).
 
@@ -39,12 +39,9 @@ def cable_geometry(X, geom, lengths, units, moment_arms, J):
         lengths[i] = L
         if L < shortest:
             shortest = L
-        if L > 0.0:
-            ux = lx / L
-            uy = ly / L
-        else:
-            ux = 0.0
-            uy = 0.0
+        inv_L = 1.0 / L if L > 0.0 else 0.0
+        ux = lx * inv_L
+        uy = ly * inv_L
         units[i, 0] = ux
         units[i, 1] = uy
         moment_arms[i, 0] = rbx
@@ -55,7 +52,7 @@ def cable_geometry(X, geom, lengths, units, moment_arms, J):
     return shortest
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def jacobian_rate_kernel(Xdot, lengths, units, moment_arms, Jdot):
     """dJ/dt along the motion Xdot (paper, eq. 11), from the outputs of cable_geometry."""
     w = Xdot[2]
@@ -72,8 +69,9 @@ def jacobian_rate_kernel(Xdot, lengths, units, moment_arms, Jdot):
         dly = -(Xdot[1] + drby)
         proj = ux * dlx + uy * dly
         L = lengths[i]
-        dux = (dlx - ux * proj) / L
-        duy = (dly - uy * proj) / L
+        inv_L = 1.0 / L if L > 0.0 else 0.0
+        dux = (dlx - ux * proj) * inv_L
+        duy = (dly - uy * proj) * inv_L
         Jdot[i, 0] = -dux
         Jdot[i, 1] = -duy
         Jdot[i, 2] = -(drbx * uy + rbx * duy - drby * ux - rby * dux)

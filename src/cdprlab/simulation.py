@@ -40,6 +40,7 @@ from cdprlab.tension import (
     METHODS,
     choose_lambda,
     null_vector_4,
+    pseudo_inverse,
     pseudo_inverse_apply,
     tension_map,
 )
@@ -99,7 +100,7 @@ NACC = 12
 ) = range(12)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _event(events, counters, t, kind, index, value):
     n = int(counters[C_EVENTS])
     if n < events.shape[0]:
@@ -112,7 +113,7 @@ def _event(events, counters, t, kind, index, value):
         counters[C_DROPPED] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def closed_loop(
     n_steps, dt, substeps, record_every,
     geom_t, dyn_t, geom_n, dyn_n, J0, constant_J,
@@ -151,6 +152,10 @@ def closed_loop(
     Xm = np.empty(3)
     Xdm = np.empty(3)
     ref = np.empty(9)
+    xdd_d = np.empty(3)
+    vel = np.empty(3)
+    accel = np.empty(3)
+    Pn = np.empty((m, 3))
     e = np.empty(3)
     ed = np.empty(3)
     out = np.empty(max(3, m))
@@ -175,6 +180,7 @@ def closed_loop(
     slack = np.zeros(m, dtype=np.bool_)
     over = np.zeros(m, dtype=np.bool_)
     saturated = np.zeros(m, dtype=np.bool_)
+    flagged = False  # some cable is marked slack or over-tensioned
     lam = 0.0
     r = dyn_n[RADIUS]
     umax = dyn_t[TORQUE_LIMIT]
@@ -189,6 +195,9 @@ def closed_loop(
                 Jn[i, a] = J0[i, a]
         null_vector_4(Jn, nvec)
         equivalent_mass(Jn, dyn_n, Meqn)  # constant with a constant J
+        pseudo_inverse(Jn, JtJ, w1, Pn)
+        for i in range(m):
+            dvec[i] = -nvec[i] / r
     np.random.seed(int(sensing[S_SEED]))
     hsub = dt / substeps
     n_rec = 0
@@ -219,26 +228,31 @@ def closed_loop(
         for a in range(3):
             e[a] = ref[a] - Xm[a]
             ed[a] = ref[3 + a] - Xdm[a]
+            xdd_d[a] = ref[6 + a]
         # ---- nominal model at the measured state ----
         if not constant_J:
             cable_geometry(Xm, geom_n, Ln, Un, armsn, Jn)
             jacobian_rate_kernel(Xdm, Ln, Un, armsn, Jdn)
             null_vector_4(Jn, nvec)
             equivalent_mass(Jn, dyn_n, Meqn)
+            for i in range(m):
+                dvec[i] = -nvec[i] / r
         equivalent_bias(Xdm, Jn, Jdn, dyn_n, zero3, heqn, hn, qbn)
         # ---- controller ----
         controller_step(
-            c_code, c_params, c_state, o1c, o1p, o1s, o2c, o2p, o2s, dt, e, ed, ref[6:9],
+            c_code, c_params, c_state, o1c, o1p, o1s, o2c, o2p, o2s, dt, e, ed, xdd_d,
             Meqn, heqn, r, gw, out, s, w1, w2, w3,
         )  # fmt: skip
         if allocate:
-            pseudo_inverse_apply(Jn, out[0:3], JtJ, w1, u_p)
+            if constant_J:  # u_p = (J^T)^+ v with the precomputed pseudo-inverse
+                for i in range(m):
+                    u_p[i] = Pn[i, 0] * out[0] + Pn[i, 1] * out[1] + Pn[i, 2] * out[2]
+            else:
+                pseudo_inverse_apply(Jn, out, JtJ, w1, u_p)
             for a in range(3):
                 vres[a] = out[a] - heqn[a]
             solve3(Meqn, vres, xdd_hat)
             tension_map(Xdm, xdd_hat, Jn, Jdn, dyn_n, u_p, tau_p)
-            for i in range(m):
-                dvec[i] = -nvec[i] / r
             lam_new, feasible = choose_lambda(tau_p, dvec, a_lo, a_hi, a_method, a_fallback, lam)
             if not feasible:
                 counters[C_INFEASIBLE] += 1
@@ -279,24 +293,35 @@ def closed_loop(
                 disturbance_wrench(ts, d_sines, d_steps, d_table, d_dt, wext)
                 w_time = ts
             det = plant_rhs(y, u_apply, wext, geom_t, dyn_t, k1, J, Jd, Meq, rhs)
-            cable_tensions(y[3:6], k1[3:6], u_apply, J, Jd, dyn_t, tau)
+            for a in range(3):
+                vel[a] = y[3 + a]
+                accel[a] = k1[3 + a]
+            cable_tensions(vel, accel, u_apply, J, Jd, dyn_t, tau)
             any_slack = False
             any_over = False
-            for i in range(m):
-                if tau[i] < tmin:
-                    any_slack = True
-                    if not slack[i]:
-                        _event(events, counters, ts, SLACK, i, tau[i])
-                    slack[i] = True
-                else:
-                    slack[i] = False
-                if tau[i] > tmax:
-                    any_over = True
-                    if not over[i]:
-                        _event(events, counters, ts, OVER_TENSION, i, tau[i])
-                    over[i] = True
-                else:
-                    over[i] = False
+            tau_lo = tau[0]
+            tau_hi = tau[0]
+            for i in range(1, m):
+                tau_lo = min(tau_lo, tau[i])
+                tau_hi = max(tau_hi, tau[i])
+            if tau_lo < tmin or tau_hi > tmax or flagged:  # per-cable bookkeeping only when needed
+                flagged = False
+                for i in range(m):
+                    if tau[i] < tmin:
+                        any_slack = True
+                        if not slack[i]:
+                            _event(events, counters, ts, SLACK, i, tau[i])
+                        slack[i] = True
+                    else:
+                        slack[i] = False
+                    if tau[i] > tmax:
+                        any_over = True
+                        if not over[i]:
+                            _event(events, counters, ts, OVER_TENSION, i, tau[i])
+                        over[i] = True
+                    else:
+                        over[i] = False
+                flagged = any_slack or any_over
             if any_slack:
                 counters[C_SLACK_STEPS] += 1
             if any_over:

@@ -34,12 +34,12 @@ METHODS = {"min-tension": 0, "centered": 1, "closed-form": 2}
 FALLBACKS = {"closest": 0, "hold": 1, "stop": 2}
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
     return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def null_vector_4(J, n):
     """Unit null vector of J^T (J is 4x3) by cofactors, oriented so that sum(n) >= 0."""
     sign = 1.0
@@ -61,7 +61,7 @@ def null_vector_4(J, n):
         n[i] /= norm
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pseudo_inverse_apply(J, v, JtJ, w, out):
     """out = (J^T)^+ v = J (J^T J)^-1 v (minimum-norm torques with J^T out = v)."""
     m = J.shape[0]
@@ -90,7 +90,21 @@ def pseudo_inverse_apply(J, v, JtJ, w, out):
     return det
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def pseudo_inverse(J, JtJ, w, P):
+    """P = (J^T)^+ = J (J^T J)^-1 (m x 3), column by column with :func:`pseudo_inverse_apply`,
+    so that P v = (J^T)^+ v (the loop computes it once when the model's J is constant)."""
+    v = np.zeros(3)
+    col = np.empty(J.shape[0])
+    for a in range(3):
+        v[:] = 0.0
+        v[a] = 1.0
+        pseudo_inverse_apply(J, v, JtJ, w, col)
+        for i in range(J.shape[0]):
+            P[i, a] = col[i]
+
+
+@njit(cache=True, error_model="numpy")
 def lambda_interval(tau_p, d, lo, hi):
     """Admissible interval [L, U] of lambda for lo <= tau_p + lambda d <= hi.
 
@@ -121,7 +135,7 @@ def lambda_interval(tau_p, d, lo, hi):
     return L, U, iL, iU
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def choose_lambda(tau_p, d, lo, hi, method, fallback, previous):
     """The internal-force coefficient lambda; returns (lambda, feasible)."""
     L, U, iL, iU = lambda_interval(tau_p, d, lo, hi)
@@ -153,7 +167,7 @@ def choose_lambda(tau_p, d, lo, hi, method, fallback, previous):
     return (wl * L + wu * U) / (wl + wu), False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tension_map(Xdot, Xddot_hat, J, Jdot, dyn, u_p, tau_p):
     """Predicted tensions (eq. 13) of u_p under the predicted acceleration Xddot_hat."""
     r = dyn[4]

@@ -165,7 +165,7 @@ def compile_trajectory(traj: Trajectory, duration: float, dt: float) -> tuple[in
     raise TypeError(traj)  # pragma: no cover
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _phase(t, omega, ramp):
     """theta, theta', theta'' of the smooth start: omega(t) ramps from 0 by a quintic smoothstep."""
     if ramp <= 0.0:
@@ -180,7 +180,7 @@ def _phase(t, omega, ramp):
     return omega * (0.5 * ramp + (t - ramp)), omega, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reference(code, params, table, t, out):
     """Fill out[0:3] = X_d(t), out[3:6] = X_d'(t), out[6:9] = X_d''(t)."""
     for k in range(9):

@@ -9,7 +9,7 @@ from cdprlab.control.base import CTC, FOSMC, HOLD, NONE, PID, SAT, SIGN, STA
 from cdprlab.fractional import caputo_step
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _switch(kind, x, width):
     if kind == SIGN:
         if x > 0.0:
@@ -27,7 +27,7 @@ def _switch(kind, x, width):
     return np.tanh(x / width)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sgn(x):
     if x > 0.0:
         return 1.0
@@ -36,19 +36,19 @@ def _sgn(x):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _mat3_vec(P, offset, x, out):
     for a in range(3):
         out[a] = P[offset + 3 * a] * x[0] + P[offset + 3 * a + 1] * x[1] + P[offset + 3 * a + 2] * x[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _model_output(Meq, heq, acc, v):
     for a in range(3):
         v[a] = Meq[a, 0] * acc[0] + Meq[a, 1] * acc[1] + Meq[a, 2] * acc[2] + heq[a]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def controller_step(
     code,
     params,
