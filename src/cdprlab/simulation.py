@@ -32,13 +32,14 @@ from cdprlab.dynamics import (
     plant_rhs,
     solve3,
 )
-from cdprlab.errors import CdprlabError
 from cdprlab.experiment import Experiment, start_pose
 from cdprlab.kinematics import cable_geometry, jacobian_rate_kernel
 from cdprlab.tension import (
     FALLBACKS,
     METHODS,
+    allocate_redundant,
     choose_lambda,
+    null_basis,
     null_vector_4,
     pseudo_inverse,
     pseudo_inverse_apply,
@@ -168,6 +169,28 @@ def closed_loop(
     tau_p = np.empty(m)
     nvec = np.empty(m)
     dvec = np.empty(m)
+    # m > 4 cables: null-space basis and the QP/LP scratch (tension.allocate_redundant)
+    rr = max(m - 3, 1)
+    Nb = np.zeros((m, rr))
+    qr_h = np.empty((m, 3))
+    qr_v = np.empty((m, 3))
+    qr_b = np.empty(3)
+    u_null = np.zeros(m)
+    q_C = np.empty((2 * m, rr))
+    q_b = np.empty(2 * m)
+    q_w = np.empty(2 * m)
+    q_y0 = np.empty(rr)
+    q_y = np.empty(rr)
+    q_keep = np.empty(rr)
+    q_J = np.empty((rr, rr))
+    q_R = np.empty((rr, rr))
+    q_d = np.empty(rr)
+    q_z = np.empty(rr)
+    q_rv = np.empty(rr)
+    q_u = np.empty(rr + 1)
+    q_act = np.empty(rr, dtype=np.int64)
+    q_T = np.empty((rr + 2, 2 * m + rr + 2))
+    q_basis = np.empty(rr + 1, dtype=np.int64)
     xdd_hat = np.empty(3)
     vres = np.empty(3)
     u = np.zeros(m)
@@ -193,7 +216,10 @@ def closed_loop(
         for i in range(m):
             for a in range(3):
                 Jn[i, a] = J0[i, a]
-        null_vector_4(Jn, nvec)
+        if m == 4:
+            null_vector_4(Jn, nvec)
+        else:
+            null_basis(Jn, qr_h, qr_v, qr_b, Nb)
         equivalent_mass(Jn, dyn_n, Meqn)  # constant with a constant J
         pseudo_inverse(Jn, JtJ, w1, Pn)
         for i in range(m):
@@ -233,7 +259,10 @@ def closed_loop(
         if not constant_J:
             cable_geometry(Xm, geom_n, Ln, Un, armsn, Jn)
             jacobian_rate_kernel(Xdm, Ln, Un, armsn, Jdn)
-            null_vector_4(Jn, nvec)
+            if m == 4:
+                null_vector_4(Jn, nvec)
+            else:
+                null_basis(Jn, qr_h, qr_v, qr_b, Nb)
             equivalent_mass(Jn, dyn_n, Meqn)
             for i in range(m):
                 dvec[i] = -nvec[i] / r
@@ -253,15 +282,27 @@ def closed_loop(
                 vres[a] = out[a] - heqn[a]
             solve3(Meqn, vres, xdd_hat)
             tension_map(Xdm, xdd_hat, Jn, Jdn, dyn_n, u_p, tau_p)
-            lam_new, feasible = choose_lambda(tau_p, dvec, a_lo, a_hi, a_method, a_fallback, lam)
+            if m == 4:
+                lam_new, feasible = choose_lambda(tau_p, dvec, a_lo, a_hi, a_method, a_fallback, lam)
+                value = lam_new
+                lam = lam_new
+                for i in range(m):
+                    u[i] = u_p[i] + lam * nvec[i]
+            else:  # u = u_p + N z, z from the QP (tension.allocate_redundant); lam records ||N z||
+                feasible, value = allocate_redundant(
+                    Nb, tau_p, a_lo, a_hi, r, a_method, a_fallback, u_null,
+                    q_C, q_b, q_w, q_y0, q_y, q_keep, q_J, q_R, q_d, q_z, q_rv, q_u, q_act, q_T, q_basis,
+                )  # fmt: skip
+                lam = 0.0
+                for i in range(m):
+                    u[i] = u_p[i] + u_null[i]
+                    lam += u_null[i] * u_null[i]
+                lam = np.sqrt(lam)
             if not feasible:
                 counters[C_INFEASIBLE] += 1
-                _event(events, counters, t, INFEASIBLE, -1, lam_new)
+                _event(events, counters, t, INFEASIBLE, -1, value)
                 if a_fallback == 2:
                     status = 3
-            lam = lam_new
-            for i in range(m):
-                u[i] = u_p[i] + lam * nvec[i]
         else:
             for i in range(m):
                 u[i] = out[i]
@@ -287,6 +328,7 @@ def closed_loop(
                 counters[C_SATURATED] += 1
         # ---- plant over [t_k, t_k+1) with sub-steps; tensions at each sub-step start ----
         record = k % record_every == 0
+        t_stop = t
         for j in range(substeps):
             ts = t + j * hsub
             if ts != w_time:
@@ -371,8 +413,9 @@ def closed_loop(
                         rec_tau[n_rec, i] = tau[i]
                     rec_lam[n_rec] = lam
                     n_rec += 1
-                if any_slack and sensing[S_STOP_SLACK] > 0.0:
-                    status = 2
+            if any_slack and sensing[S_STOP_SLACK] > 0.0:  # at any sub-step, not only the first
+                status = 2
+                t_stop = ts
             if k == n_steps or status != 0:
                 break
             # RK4 stages 2-4 (stage 1 is k1 above)
@@ -408,7 +451,7 @@ def closed_loop(
         counters[C_STEPS] = k
         if status != 0:
             if status != 1:
-                _event(events, counters, t, STOPPED, -1, status)
+                _event(events, counters, t_stop, STOPPED, -1, status)
             break
     counters[C_STATUS] = status
     return n_rec
@@ -420,7 +463,8 @@ class Result:
 
     t (N,), X, Xdot, Xd, Xd_dot (N, 3), u (N, m) applied drum torques, tension (N, m),
     s (N, 3) sliding variable, disturbance (N, 3) wrench on the platform, internal_force (N,)
-    the allocation's lambda. ``events`` is a list of dicts; ``counters`` and
+    the allocation's lambda (4 cables: the signed coefficient of the unit null vector, N m;
+    m > 4 cables: ||N z||, the 2-norm of the null-space torques, N m). ``events`` is a list of dicts; ``counters`` and
     ``accumulators`` hold the run's counts and the metric sums over every control sample.
     """
 
@@ -479,11 +523,6 @@ def simulate(experiment: Experiment) -> Result:
         check_path(exp)
     geom_t, dyn_t = true.packed()
     geom_n, dyn_n = nominal.packed()
-    if nominal.cables != 4:
-        raise CdprlabError(
-            f"{exp.source}: robot.anchors: the compiled allocation handles one degree of redundancy "
-            f"(4 cables for 3 DOF); this robot has {nominal.cables} (use Robot.distribute_tensions for statics)"
-        )
     ctrl = exp.controller.build(nominal, X0, dt, n)
     jac = getattr(exp.controller, "jacobian", "constant")
     pose = getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0))

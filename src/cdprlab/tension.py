@@ -1,6 +1,8 @@
 """Positive-tension allocation (paper, eqs. 21-24 and 27) and static tension distribution.
 
-Controller side (compiled, one degree of redundancy, m = 4 cables for 3 DOF):
+Controller side (compiled). More than one degree of redundancy (m > 4 cables) is handled by
+:func:`allocate_redundant` at the end of this file (a QP / LP on the null-space coordinates).
+One degree of redundancy (m = 4 cables for 3 DOF), in closed form:
 the actuator torques are u = (J^T)^+ v + lambda n, with n spanning the null space of J^T,
 so J^T u = v for every lambda (eq. 24). The nominal model predicts the tensions of
 eq. (13) as an affine function of lambda, tau = tau_p + lambda d with d = -n / r, and every
@@ -265,3 +267,388 @@ def distribute_tensions(W: np.ndarray, wrench, t_min: float, t_max: float) -> np
     if opt.success and np.linalg.norm(W @ opt.x - w) < 1e-8 * max(1.0, float(np.linalg.norm(w))):
         return np.clip(opt.x, t_min, t_max)
     return start
+
+
+# ----- more than one degree of redundancy (m > 4 cables): compiled QP / LP -----
+#
+# With N an orthonormal basis of the null space of J^T (m x r, r = m - 3) the torques
+# u = u_p + N z keep J^T u = v, and the predicted tensions are tau = tau_p + D z with
+# D = -N / r_drum. The kernels work in the tension-space coordinates y = -z / r_drum, so
+# tau = tau_p + N y, and the 2m bounds read C_k y >= b_k with C_(2i) = N_i,
+# b_(2i) = lo - tau_p_i and C_(2i+1) = -N_i, b_(2i+1) = tau_p_i - hi.
+#
+# * ``qp_project``: min ||y - y0||^2 subject to C y >= b (Goldfarb and Idnani's dual
+#   active-set method with an identity Hessian: it starts at the unconstrained minimum,
+#   adds one violated constraint at a time and drops constraints whose multiplier would
+#   turn negative; it stops either at the optimum or with an exact proof of infeasibility,
+#   a violated constraint whose normal lies in the cone of the active normals).
+# * ``lp_minmax``: min t subject to C_k y + w_k t >= b_k (the dual, a standard-form LP with
+#   r + 1 rows, by a dense two-phase tableau simplex with Bland's rule; the primal (y, t) is
+#   read from the simplex multipliers). With w = 1, t is the largest bound violation of the
+#   best compromise (the ``closest`` fallback); with w_k = ||N_i||, -t is the radius of the
+#   largest ball in y (Chebyshev centre, the ``centered`` method).
+
+QP_OPTIMAL, QP_INFEASIBLE, QP_ITERATIONS = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def null_basis(J, H, V, beta, N):
+    """Orthonormal basis N (m x (m - 3)) of the null space of J^T (J is m x 3, full rank).
+
+    Householder QR of J: Q = H_1 H_2 H_3 and N = the last m - 3 columns of Q, so J^T N = 0
+    and N^T N = I. H (m x 3), V (m x 3) and beta (3) are scratch.
+    """
+    m = J.shape[0]
+    for i in range(m):
+        for a in range(3):
+            H[i, a] = J[i, a]
+            V[i, a] = 0.0
+    for k in range(3):
+        norm = 0.0
+        for i in range(k, m):
+            norm += H[i, k] * H[i, k]
+        norm = np.sqrt(norm)
+        alpha = -norm if H[k, k] >= 0.0 else norm
+        vn = 0.0
+        for i in range(k, m):
+            V[i, k] = H[i, k]
+        V[k, k] -= alpha
+        for i in range(k, m):
+            vn += V[i, k] * V[i, k]
+        beta[k] = 2.0 / vn if vn > 0.0 else 0.0
+        for c in range(k, 3):
+            dot = 0.0
+            for i in range(k, m):
+                dot += V[i, k] * H[i, c]
+            dot *= beta[k]
+            for i in range(k, m):
+                H[i, c] -= dot * V[i, k]
+    for c in range(m - 3):
+        for i in range(m):
+            N[i, c] = 0.0
+        N[3 + c, c] = 1.0
+        for k in range(2, -1, -1):
+            dot = 0.0
+            for i in range(k, m):
+                dot += V[i, k] * N[i, c]
+            dot *= beta[k]
+            for i in range(k, m):
+                N[i, c] -= dot * V[i, k]
+
+
+@njit(cache=True, error_model="numpy")
+def box_constraints(N, tau_p, lo, hi, C, b):
+    """The 2m rows C_k y >= b_k of lo <= tau_p + N y <= hi."""
+    m, r = N.shape
+    for i in range(m):
+        for j in range(r):
+            C[2 * i, j] = N[i, j]
+            C[2 * i + 1, j] = -N[i, j]
+        b[2 * i] = lo - tau_p[i]
+        b[2 * i + 1] = tau_p[i] - hi
+
+
+@njit(cache=True, error_model="numpy")
+def _givens(a, b):
+    h = np.hypot(a, b)
+    if h == 0.0:
+        return 1.0, 0.0, 0.0
+    return a / h, b / h, h
+
+
+@njit(cache=True, error_model="numpy")
+def qp_project(C, b, y0, tol, y, Jm, R, d, z, rv, uq, act):
+    """min ||y - y0||^2 subject to C y >= b (Goldfarb-Idnani, identity Hessian).
+
+    C is (p, r), b (p,); a row counts as satisfied when C_k y >= b_k - tol. Scratch:
+    Jm, R (r, r), d, z, rv (r,), uq (r + 1,), act (r,) int. Returns (status, q): status
+    QP_OPTIMAL (y is the optimum), QP_INFEASIBLE (no y satisfies C y >= b - tol) or
+    QP_ITERATIONS (iteration limit; y is the last iterate), q the number of active rows.
+    """
+    p, r = C.shape
+    for j in range(r):
+        y[j] = y0[j]
+        for i in range(r):
+            Jm[i, j] = 1.0 if i == j else 0.0
+            R[i, j] = 0.0
+    q = 0
+    it = 0
+    maxit = 10 * (p + r) + 20
+    while True:
+        # step 1: the most violated row
+        kp = -1
+        worst = -tol
+        for k in range(p):
+            s = -b[k]
+            for j in range(r):
+                s += C[k, j] * y[j]
+            if s < worst:
+                worst = s
+                kp = k
+        if kp < 0:
+            return QP_OPTIMAL, q
+        uq[q] = 0.0
+        while True:
+            it += 1
+            if it > maxit:
+                return QP_ITERATIONS, q
+            sp = -b[kp]
+            for j in range(r):
+                sp += C[kp, j] * y[j]
+            # d = Jm^T n_p, z = Jm_2 d_2 (step), rv = R^-1 d_1 (change of the multipliers)
+            nn = 0.0
+            for j in range(r):
+                acc = 0.0
+                for i in range(r):
+                    acc += Jm[i, j] * C[kp, i]
+                d[j] = acc
+                nn += C[kp, j] * C[kp, j]
+            zz = 0.0
+            for i in range(r):
+                acc = 0.0
+                for j in range(q, r):
+                    acc += Jm[i, j] * d[j]
+                z[i] = acc
+                zz += acc * acc
+            for j in range(q - 1, -1, -1):
+                acc = d[j]
+                for i in range(j + 1, q):
+                    acc -= R[j, i] * rv[i]
+                rv[j] = acc / R[j, j]
+            t1 = np.inf
+            ell = -1
+            for j in range(q):
+                if rv[j] > 1e-14:
+                    ratio = uq[j] / rv[j]
+                    if ratio < t1:
+                        t1 = ratio
+                        ell = j
+            full = zz > 1e-22 * max(nn, 1e-300)
+            t2 = -sp / zz if full else np.inf  # z . n_p = ||z||^2
+            if not full and ell < 0:
+                return QP_INFEASIBLE, q
+            step = min(t1, t2)
+            if full:
+                for i in range(r):
+                    y[i] += step * z[i]
+            for j in range(q):
+                uq[j] -= step * rv[j]
+            uq[q] += step
+            if full and t2 <= t1:
+                # add row kp: rotate d[q+1:] into d[q], keep Jm^T N_active = [R; 0]
+                for j in range(r - 1, q, -1):
+                    c, s, h = _givens(d[j - 1], d[j])
+                    if h == 0.0:
+                        continue
+                    d[j - 1] = h
+                    d[j] = 0.0
+                    for i in range(r):
+                        a0 = Jm[i, j - 1]
+                        a1 = Jm[i, j]
+                        Jm[i, j - 1] = c * a0 + s * a1
+                        Jm[i, j] = -s * a0 + c * a1
+                for i in range(q + 1):
+                    R[i, q] = d[i]
+                act[q] = kp
+                q += 1
+                break
+            # drop active row ell, shift, restore the triangle of R
+            for j in range(ell, q - 1):
+                act[j] = act[j + 1]
+                uq[j] = uq[j + 1]
+                for i in range(r):
+                    R[i, j] = R[i, j + 1]
+            uq[q - 1] = uq[q]
+            for i in range(r):
+                R[i, q - 1] = 0.0
+            q -= 1
+            for j in range(ell, q):
+                c, s, h = _givens(R[j, j], R[j + 1, j])
+                if h == 0.0:
+                    continue
+                for col in range(j, q):
+                    a0 = R[j, col]
+                    a1 = R[j + 1, col]
+                    R[j, col] = c * a0 + s * a1
+                    R[j + 1, col] = -s * a0 + c * a1
+                R[j + 1, j] = 0.0
+                for i in range(r):
+                    a0 = Jm[i, j]
+                    a1 = Jm[i, j + 1]
+                    Jm[i, j] = c * a0 + s * a1
+                    Jm[i, j + 1] = -s * a0 + c * a1
+
+
+@njit(cache=True, error_model="numpy")
+def _pivot(T, rows, cols, pr, pc):
+    piv = T[pr, pc]
+    for j in range(cols):
+        T[pr, j] /= piv
+    for i in range(rows):
+        if i != pr:
+            f = T[i, pc]
+            if f != 0.0:
+                for j in range(cols):
+                    T[i, j] -= f * T[pr, j]
+            T[i, pc] = 0.0
+    T[pr, pc] = 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _simplex(T, basis, p, n_allowed, width, tol):
+    """Bland's-rule simplex on tableau T (p constraint rows + objective row p); True if optimal."""
+    for _ in range(50 * (width + p)):
+        pc = -1
+        for j in range(n_allowed):
+            if T[p, j] < -tol:
+                pc = j
+                break
+        if pc < 0:
+            return True
+        pr = -1
+        best = np.inf
+        for i in range(p):
+            if T[i, pc] > tol:
+                ratio = T[i, width - 1] / T[i, pc]
+                eps = 1e-13 * max(1.0, abs(ratio))
+                if pr < 0 or ratio < best - eps or (ratio <= best + eps and basis[i] < basis[pr]):
+                    best = min(best, ratio)
+                    pr = i
+        if pr < 0:
+            return False  # unbounded dual: the primal is infeasible
+        _pivot(T, p + 1, width, pr, pc)
+        basis[pr] = pc
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def lp_minmax(C, b, w, T, basis, y):
+    """min t over (y, t) subject to C_k y + w_k t >= b_k; returns (t, ok) and y.
+
+    Solved through its dual, min -b^T mu subject to C^T mu = 0, w^T mu = 1, mu >= 0, by a
+    two-phase tableau simplex (Bland's rule, so no cycling); (y, t) are the simplex
+    multipliers of the optimal basis. T is scratch of shape (r + 2, p + r + 2), basis (r + 1,).
+    """
+    p, r = C.shape
+    rows = r + 1
+    width = p + rows + 1
+    rhs = width - 1
+    T[:, :] = 0.0
+    scale = 1.0
+    for k in range(p):
+        scale = max(scale, abs(b[k]))
+    tol = 1e-12
+    for k in range(p):
+        for j in range(r):
+            T[j, k] = C[k, j]
+        T[r, k] = w[k]
+    T[r, rhs] = 1.0
+    for i in range(rows):
+        T[i, p + i] = 1.0
+        basis[i] = p + i
+    # phase I: minimise the sum of the artificials
+    for j in range(width):
+        acc = 0.0
+        for i in range(rows):
+            acc += T[i, j]
+        T[rows, j] = -acc if j < p or j == rhs else 0.0
+    if not _simplex(T, basis, rows, p, width, tol) or -T[rows, rhs] > 1e-9:
+        return np.inf, False
+    for i in range(rows):  # drive zero-level artificials out of the basis
+        if basis[i] >= p:
+            for j in range(p):
+                if abs(T[i, j]) > 1e-9:
+                    _pivot(T, rows + 1, width, i, j)
+                    basis[i] = j
+                    break
+    # phase II: costs -b on mu, 0 on the artificials
+    for j in range(width):
+        acc = -b[j] if j < p else 0.0
+        for i in range(rows):
+            cb = -b[basis[i]] if basis[i] < p else 0.0
+            acc -= cb * T[i, j]
+        T[rows, j] = acc
+    if not _simplex(T, basis, rows, p, width, tol * scale):
+        return np.inf, False
+    # reduced cost of artificial i = -pi_i; (y, t) = -pi
+    for j in range(r):
+        y[j] = T[rows, p + j]
+    return T[rows, p + r], True
+
+
+@njit(cache=True, error_model="numpy")
+def allocate_redundant(
+    N, tau_p, lo, hi, radius, method, fallback, u_null,
+    C, b, w, y0, y, ykeep, Jm, R, d, z, rv, uq, act, T, basis,
+):  # fmt: skip
+    """Internal-force torques u_null = N z for m > 4 cables; returns (feasible, violation).
+
+    ``method``: 0 min-tension (min ||tau||), 2 closed-form (min ||tau - (lo + hi)/2||), 1
+    centered (the Chebyshev centre of the admissible set in null-space coordinates; of the
+    set of centres, the point nearest (lo + hi)/2). On an infeasible step ``fallback``:
+    0 and 2 closest (least largest bound violation, then nearest the objective's target),
+    1 hold (the previous u_null projected onto the current null space). ``u_null`` holds
+    the previous internal torques on entry and the new ones on return. ``violation`` is the
+    largest predicted bound violation of the returned allocation (N; <= 0 when feasible).
+    Scratch: C (2m, r), b, w (2m,), y0, y, ykeep, d, z, rv (r,), Jm, R (r, r), uq (r + 1,),
+    act (r,) int, T (r + 2, 2m + r + 2), basis (r + 1,) int.
+
+    One call site each for the QP and the LP (a loop of at most two stages) keeps the
+    compiled loop small: stage 0 is the QP on the bounds; stage 1, when ``centered`` or the
+    ``closest`` fallback needs it, the QP on the bounds moved by the LP's optimum t*
+    (shrunk to the set of centres, or widened by the least largest violation).
+    """
+    m, r = N.shape
+    box_constraints(N, tau_p, lo, hi, C, b)
+    scale = max(1.0, abs(lo), abs(hi))
+    tol = 1e-11 * scale
+    target = 0.0 if method == 0 else 0.5 * (lo + hi)
+    for j in range(r):
+        acc = 0.0
+        for i in range(m):
+            acc += N[i, j] * (target - tau_p[i])
+        y0[j] = acc
+    feasible = False
+    for stage in range(2):
+        status, _ = qp_project(C, b, y0, tol, y, Jm, R, d, z, rv, uq, act)
+        if stage == 1:
+            if status != QP_OPTIMAL:  # rounding at a degenerate optimum: keep the LP's point
+                for j in range(r):
+                    y[j] = ykeep[j]
+            break
+        feasible = status == QP_OPTIMAL
+        if feasible and method != 1:
+            break
+        if not feasible and fallback == 1:
+            break
+        if feasible:  # centered: w_k = ||N_i||, -t* is the radius of the largest ball
+            for i in range(m):
+                nrm = 0.0
+                for j in range(r):
+                    nrm += N[i, j] * N[i, j]
+                w[2 * i] = np.sqrt(nrm)
+                w[2 * i + 1] = w[2 * i]
+        else:  # closest: w = 1, t* is the least largest violation (N)
+            for k in range(2 * m):
+                w[k] = 1.0
+        t, ok = lp_minmax(C, b, w, T, basis, ykeep)
+        if not ok or (feasible and t > 0.0):
+            break
+        t += tol
+        for k in range(2 * m):
+            b[k] -= w[k] * t
+    if not feasible and fallback == 1:
+        for j in range(r):
+            acc = 0.0
+            for i in range(m):
+                acc += N[i, j] * u_null[i]
+            y[j] = -acc / radius
+    violation = -np.inf
+    for i in range(m):
+        acc = 0.0
+        for j in range(r):
+            acc += N[i, j] * y[j]
+        u_null[i] = -radius * acc
+        ti = tau_p[i] + acc
+        violation = max(violation, lo - ti, ti - hi)
+    return feasible, violation
