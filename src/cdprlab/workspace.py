@@ -7,7 +7,10 @@ J^T by cofactors and the lambda interval, the same decisions as
 :meth:`cdprlab.robot.Robot.distribute_tensions` with :meth:`~cdprlab.robot.Robot.contains`
 (~1 ms for a 10 s path instead of ~200 ms of per-sample lstsq and SVD). Samples where
 J^T J is ill-conditioned, and the sample the kernel reports, are decided again by the plain
-Python path, which also words the error. Other cable counts use the Python path throughout.
+Python path, which also words the error. For more cables the kernel decides feasibility by
+the least largest bound violation over the null space (the compiled LP of
+:func:`cdprlab.tension.lp_minmax`, feasible when it is <= 0), the same question the linear
+program of ``distribute_tensions`` answers.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from numba import njit
 
 from cdprlab.errors import InfeasibleTensions, WorkspaceError
 from cdprlab.kinematics import cable_geometry
-from cdprlab.tension import lambda_interval, null_vector_4, pseudo_inverse_apply
+from cdprlab.tension import box_constraints, lambda_interval, lp_minmax, null_basis, null_vector_4, pseudo_inverse_apply
 from cdprlab.trajectory import compile_trajectory, reference, sample
 
 # what first_bad_sample found at the sample it returns
@@ -41,6 +44,18 @@ def first_bad_sample(start, times, traj_code, traj_params, traj_table, geom, hul
     w = np.empty(3)
     tau_p = np.empty(m)
     n = np.empty(m)
+    r = m - 3
+    H = np.empty((m, 3))
+    V = np.empty((m, 3))
+    beta = np.empty(3)
+    N = np.empty((m, r))
+    C = np.empty((2 * m, r))
+    b = np.empty(2 * m)
+    wts = np.ones(2 * m)
+    T = np.empty((r + 2, 2 * m + r + 2))
+    basis = np.empty(r + 1, dtype=np.int64)
+    y = np.empty(r)
+    tol = 1e-9 * max(1.0, abs(lo), abs(hi))
     for k in range(start, times.shape[0]):
         reference(traj_code, traj_params, traj_table, times[k], ref)
         # frame: every attachment point strictly inside the anchors' convex hull
@@ -61,10 +76,19 @@ def first_bad_sample(start, times, traj_code, traj_params, traj_table, geom, hul
         scale = (JtJ[0, 0] + JtJ[1, 1] + JtJ[2, 2]) / 3.0
         if not det > 1e-6 * scale * scale * scale:
             return k, ILL_CONDITIONED
-        null_vector_4(J, n)
-        L, U, _, _ = lambda_interval(tau_p, n, lo, hi)
-        if L > U + 1e-12 * max(1.0, abs(L), abs(U)):
-            return k, INFEASIBLE
+        if m == 4:
+            null_vector_4(J, n)
+            L, U, _, _ = lambda_interval(tau_p, n, lo, hi)
+            if L > U + 1e-12 * max(1.0, abs(L), abs(U)):
+                return k, INFEASIBLE
+        else:
+            null_basis(J, H, V, beta, N)
+            box_constraints(N, tau_p, lo, hi, C, b)
+            for q in range(2 * m):
+                wts[q] = 1.0
+            t, ok = lp_minmax(C, b, wts, T, basis, y)
+            if not ok or t > tol:
+                return k, INFEASIBLE
     return -1, 0
 
 
@@ -80,9 +104,6 @@ def check_path(exp, rate: float = 100.0) -> None:
     tensions in [t_min, t_max], or where the platform leaves the frame."""
     robot = exp.robot
     times = np.arange(0.0, exp.simulation.duration + 0.5 / rate, 1.0 / rate)
-    if robot.cables != 4:
-        _check_samples(exp, times, sample(exp.trajectory, times))
-        return
     code, params, table = compile_trajectory(exp.trajectory, float(times.max(initial=0.0)), 1e-3)
     geom = robot.geometry
     hull = _hull_equations(np.asarray(robot.anchors, float))
