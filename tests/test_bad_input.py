@@ -128,3 +128,29 @@ def test_cli_subprocess_exit_status_and_atomic_output(tmp_path):
     )  # fmt: skip
     assert again.returncode == 0, again.stderr
     assert (tmp_path / "again" / "timeseries.csv").read_text() == (out / "timeseries.csv").read_text()
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        (None, "not found"),
+        ("t,x,y\n0,0,0\n1,0.1,0\n", "expected 4 columns"),
+        ("t,x,y,phi\n0,0,0,0\n0,0.1,0,0\n", "increase"),
+    ],
+)
+def test_bad_csv_path(text, words, tmp_path, capsys, monkeypatch):
+    f = tmp_path / "path.csv"
+    if text is not None:
+        f.write_text(text)
+    args = [
+        "run",
+        "paper-case2",
+        "--out",
+        str(tmp_path / "o"),
+        "--set",
+        "trajectory.type=csv",
+        "--set",
+        f"trajectory.file={f}",
+    ]
+    code, err = run_cli(args, capsys, monkeypatch)
+    assert code == 2 and "trajectory.file" in err and words in err and "Traceback" not in err, err

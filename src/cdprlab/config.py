@@ -213,3 +213,31 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def read_time_table(path: Path, source: str, key: str, columns: tuple[str, ...], start_at_zero: bool) -> Any:
+    """A numeric CSV whose first column is time (header line optional), checked for ``key``.
+
+    Needs the given columns, at least 2 finite rows and strictly increasing times (from 0 when
+    ``start_at_zero``); any problem is a ConfigError naming ``source`` and ``key``.
+    """
+    import numpy as np
+
+    names = ", ".join(columns)
+    if not path.is_file():
+        raise ConfigError(source, key, f"CSV file {str(path)!r} not found")
+    try:
+        data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
+    except ValueError:
+        try:
+            data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=1)
+        except ValueError as exc:
+            raise ConfigError(source, key, f"{path}: not a numeric CSV ({exc})") from None
+    if data.shape[1] != len(columns):
+        raise ConfigError(source, key, f"{path}: expected {len(columns)} columns {names}, got {data.shape[1]}")
+    if data.shape[0] < 2 or not np.all(np.isfinite(data)):
+        raise ConfigError(source, key, f"{path}: needs at least 2 rows of finite numbers ({names})")
+    if (start_at_zero and data[0, 0] != 0.0) or np.any(np.diff(data[:, 0]) <= 0):
+        start = "start at 0 and " if start_at_zero else ""
+        raise ConfigError(source, key, f"{path}: times must {start}increase strictly")
+    return data

@@ -70,20 +70,7 @@ def disturbance_from_mapping(data: dict, source: str, base_dir: Path | None = No
 
 
 def _load_csv(path: Path, source: str) -> np.ndarray:
-    if not path.is_file():
-        raise ConfigError(source, "disturbance.file", f"CSV file {str(path)!r} not found")
-    try:
-        data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
-    except ValueError:
-        try:
-            data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=1)
-        except ValueError as exc:
-            raise ConfigError(source, "disturbance.file", f"{path}: not a numeric CSV ({exc})") from None
-    if data.shape[1] != 4 or data.shape[0] < 2 or not np.all(np.isfinite(data)):
-        raise ConfigError(source, "disturbance.file", f"{path}: need >= 2 finite rows of t, fx, fy, mz")
-    if np.any(np.diff(data[:, 0]) <= 0):
-        raise ConfigError(source, "disturbance.file", f"{path}: times must increase strictly")
-    return data
+    return config.read_time_table(path, source, "disturbance.file", ("t", "fx", "fy", "mz"), start_at_zero=False)
 
 
 @dataclass(frozen=True)

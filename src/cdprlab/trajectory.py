@@ -107,26 +107,7 @@ def trajectory_from_mapping(data: dict, source: str, base_dir: Path | None = Non
 
 
 def load_csv_path(path: Path, source: str) -> np.ndarray:
-    if not path.is_file():
-        raise ConfigError(source, "trajectory.file", f"CSV file {str(path)!r} not found")
-    try:
-        data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
-    except ValueError:
-        try:
-            data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=1)
-        except ValueError as exc:
-            raise ConfigError(source, "trajectory.file", f"{path}: not a numeric CSV ({exc})") from None
-    if data.shape[1] != 4:
-        raise ConfigError(
-            source,
-            "trajectory.file",
-            f"{path}: expected 4 columns t, x, y, phi, got {data.shape[1]}",
-        )
-    if data.shape[0] < 2 or not np.all(np.isfinite(data)):
-        raise ConfigError(source, "trajectory.file", f"{path}: needs at least 2 rows of finite numbers")
-    if data[0, 0] != 0.0 or np.any(np.diff(data[:, 0]) <= 0):
-        raise ConfigError(source, "trajectory.file", f"{path}: times must start at 0 and increase strictly")
-    return data
+    return config.read_time_table(path, source, "trajectory.file", ("t", "x", "y", "phi"), start_at_zero=True)
 
 
 def compile_trajectory(traj: Trajectory, duration: float, dt: float) -> tuple[int, np.ndarray, np.ndarray]:
