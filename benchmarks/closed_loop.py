@@ -151,20 +151,30 @@ def workspace_check_cost(quick: bool) -> list[Row]:
 
 
 def run_length(quick: bool) -> list[Row]:
-    """Cost per control step of a 600 s run against a 10 s run (same settings)."""
+    """Cost per control step of a 600 s run against a 10 s run (same settings); the same pair
+    recording every 10th sample, which shows how much of the difference is the recording."""
     long_s = 120.0 if quick else 600.0
+    dec = {"simulation.record_every": 10}
     configs = {
         "10 s": load_experiment("paper-case2", {**NO_CHECK, "simulation.duration": 10.0}),
         f"{long_s:g} s": load_experiment("paper-case2", {**NO_CHECK, "simulation.duration": long_s}),
+        "10 s, every 10th": load_experiment("paper-case2", {**NO_CHECK, **dec, "simulation.duration": 10.0}),
+        f"{long_s:g} s, every 10th": load_experiment("paper-case2", {**NO_CHECK, **dec, "simulation.duration": long_s}),
     }
-    m = _side_by_side(configs, 1 if quick else 3)
-    short = m["10 s"]["loop_s"] / m["10 s"]["steps"]
-    long = m[f"{long_s:g} s"]["loop_s"] / m[f"{long_s:g} s"]["steps"]
-    ratio = long / short
+    m = _side_by_side(configs, 1 if quick else 5)
+    per = {k: v["loop_s"] / v["steps"] for k, v in m.items()}
+    ratio = per[f"{long_s:g} s"] / per["10 s"]
+    ratio_dec = per[f"{long_s:g} s, every 10th"] / per["10 s, every 10th"]
     return [
-        row("run length", "paper-case2, 10 s run", short * 1e6, "us/step"),
-        row("run length", f"paper-case2, {long_s:g} s run", long * 1e6, "us/step"),
+        row("run length", "paper-case2, 10 s run", per["10 s"] * 1e6, "us/step"),
+        row("run length", f"paper-case2, {long_s:g} s run", per[f"{long_s:g} s"] * 1e6, "us/step"),
         row("run length", f"{long_s:g} s / 10 s cost per step", ratio, "ratio", "<= 1.1", ratio <= 1.1),
+        row(
+            "run length",
+            f"{long_s:g} s / 10 s cost per step, recording every 10th sample",
+            ratio_dec,
+            "ratio",
+        ),
     ]
 
 
@@ -306,8 +316,8 @@ def caputo_kernel(quick: bool) -> list[Row]:
     n = 10_000
     xs = np.ascontiguousarray(np.sin(np.arange(n)[:, None] * 1e-3 * np.array([1.0, 1.3, 0.7])))
     rows = []
-    for method in ("fast-l1", "l1"):
-        op = Caputo(0.8, 1e-3, channels=3, method=method, horizon=n + 2)
+    for method, horizon in (("fast-l1", None), ("fast-l1", n + 2), ("l1", n + 2)):
+        op = Caputo(0.8, 1e-3, channels=3, method=method, horizon=horizon)
         outs = np.empty_like(xs)
         caputo_run(op.code, op.params, op.fresh_state(), xs, outs)
         times = []
@@ -320,7 +330,8 @@ def caputo_kernel(quick: bool) -> list[Row]:
         rows.append(
             row(
                 "caputo",
-                f"{method}, alpha = 0.8, 10^4 steps",
+                f"{method}, alpha = 0.8, 10^4 steps, "
+                + ("horizon 10^8 steps (the controller's)" if horizon is None else "horizon 10^4 steps"),
                 _median(times) / (3 * n) * 1e9,
                 "ns/channel-step",
                 **extra,

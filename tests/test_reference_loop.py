@@ -73,10 +73,15 @@ def test_oracle_detects_a_wrong_model():
     assert np.abs(a.X - b["X"]).max() > 1e-7
 
 
+@pytest.mark.parametrize("name", ["paper", "planar-8"])
 @pytest.mark.parametrize("friction", [False, True])
-def test_fused_plant_kernel_is_bitwise_the_modular_one(friction):
-    """plant_rhs (the loop's fused kernel) = plant_derivative exactly, and = the coupled NumPy solve."""
-    robot = load_robot("paper", {k.split(".")[1]: v for k, v in FRICTION.items()} if friction else None)
+def test_fused_plant_kernel_is_bitwise_the_modular_one(friction, name):
+    """plant_rhs (the loop's fused kernel) = plant_derivative exactly, and = the coupled NumPy solve.
+
+    Both code paths of plant_rhs: the 4 cables written out one by one (paper) and the loop
+    over the cables (planar-8).
+    """
+    robot = load_robot(name, {k.split(".")[1]: v for k, v in FRICTION.items()} if friction else None)
     geom, dyn = robot.packed()
     m = robot.cables
     rng = np.random.default_rng(3)

@@ -221,18 +221,73 @@ def plant_tensions(y, u, wext, geom, dyn, tension, dy, lengths, units, arms, J, 
     return shortest
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _cable_frame(ax, ay, bx, by, x, yp, c, s):
+    """Cable (anchor a, attachment b) at pose (x, yp, phi), c = cos phi, s = sin phi:
+    (u_x, u_y, (R b)_x, (R b)_y, 1 / L), the expressions of
+    :func:`cdprlab.kinematics.cable_geometry` in the same order.
+
+    Scalars only: an array argument to an inlined helper brings back numba's reference
+    counting (NRT_incref / NRT_decref, atomic) in the caller.
+    """
+    rbx = c * bx - s * by
+    rby = s * bx + c * by
+    lx = ax - x - rbx
+    ly = ay - yp - rby
+    L = np.sqrt(lx * lx + ly * ly)
+    inv_L = 1.0 / L if L > 0.0 else 0.0
+    return lx * inv_L, ly * inv_L, rbx, rby, inv_L
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cable_rate(ux, uy, rbx, rby, inv_L, vx, vy, w, inv_r, k, D):
+    """Row of J, row of dJ/dt, qdot and the drive bias without Coulomb friction, k Jdot Xdot + D qdot.
+
+    The expressions of :func:`cdprlab.kinematics.cable_geometry` (J),
+    :func:`cdprlab.kinematics.jacobian_rate_kernel` and :func:`actuator_bias`, in the same order.
+    """
+    j0 = -ux
+    j1 = -uy
+    j2 = -(rbx * uy - rby * ux)
+    drbx = -w * rby
+    drby = w * rbx
+    dlx = -(vx + drbx)
+    dly = -(vy + drby)
+    proj = ux * dlx + uy * dly
+    dux = (dlx - ux * proj) * inv_L
+    duy = (dly - uy * proj) * inv_L
+    d0 = -dux
+    d1 = -duy
+    d2 = -(drbx * uy + rbx * duy - drby * ux - rby * dux)
+    Ld = j0 * vx + j1 * vy + j2 * w
+    Jdx = d0 * vx + d1 * vy + d2 * w
+    qdot = Ld * inv_r
+    return j0, j1, j2, d0, d1, d2, qdot, k * Jdx + D * qdot
+
+
 @njit(cache=True, error_model="numpy")
 def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
-    """The same d/dt [X, Xdot] as :func:`plant_derivative`, fused into one pass over the cables.
+    """The same d/dt [X, Xdot] as :func:`plant_derivative`, fused (the closed loop's plant evaluation).
 
-    This is the closed loop's plant evaluation (4 per RK4 step). It computes, per cable, the
-    geometry and J (kinematics.cable_geometry), dJ/dt (kinematics.jacobian_rate_kernel), the
-    drive bias of eq. (16) (actuator_bias) and the sums J^T J, J^T qbias, J^T u with scalar
-    accumulators, then eqs. (15), (16) and (20) with solve3's cofactors written for the
-    symmetric M_eq. Every expression is written in the same order as in the modular kernels
-    (one reciprocal of L and of r, multiplied), so the result is bit for bit the same (a test
-    checks it); it is faster because no intermediate arrays are written and read back. Fills
-    ``J`` and ``Jdot`` (for :func:`cable_tensions`), ``Meq`` and ``rhs = J^T u - h_eq``;
+    4 calls per RK4 step. It computes, per cable, the geometry and J
+    (kinematics.cable_geometry), dJ/dt (kinematics.jacobian_rate_kernel), the drive bias of
+    eq. (16) (actuator_bias) and the sums J^T J, J^T qbias, J^T u in scalars, then eqs. (15),
+    (16) and (20) with solve3's cofactors written for the symmetric M_eq. Every expression is
+    the modular kernels' in the same order, and every sum runs over the cables in the same
+    order, so the result is bit for bit :func:`plant_derivative`'s (a test checks it).
+
+    Why it is fast: no intermediate arrays written and read back, and the work is laid out
+    for instruction-level parallelism. The per-cable chain (square root, reciprocal, unit
+    vector, dJ/dt, bias) is long and serial, so for 4 cables (the paper's robots) the cables
+    are written out one after the other as independent scalar expressions (no loop, no
+    loop-carried sums until the end): the processor runs the 4 chains side by side. The
+    Coulomb term of the drive, whose tanh call would force the 4 chains through memory, is
+    added afterwards and only when its coefficient is not 0 (``(k Jdx + D qdot) + F_c
+    tanh(qdot / v_s)`` is the modular kernel's sum, evaluated left to right). Other cable
+    counts use two loops: the lengths and reciprocals of all cables first (independent
+    iterations; ``J`` and ``Jdot`` hold them), then the rest.
+
+    Fills ``J`` and ``Jdot`` (for :func:`cable_tensions`), ``Meq`` and ``rhs = J^T u - h_eq``;
     returns det(M_eq).
     """
     x = y[0]
@@ -250,57 +305,93 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
     k = Im / r
     c = np.cos(phi)
     s = np.sin(phi)
-    s00 = s01 = s02 = s11 = s12 = s22 = 0.0  # J^T J
-    b0 = b1 = b2 = 0.0  # J^T qbias
-    f0 = f1 = f2 = 0.0  # J^T u
-    for i in range(geom.shape[0]):
-        # geometry and J (cable_geometry)
-        rbx = c * geom[i, 2] - s * geom[i, 3]
-        rby = s * geom[i, 2] + c * geom[i, 3]
-        lx = geom[i, 0] - x - rbx
-        ly = geom[i, 1] - yp - rby
-        L = np.sqrt(lx * lx + ly * ly)
-        inv_L = 1.0 / L if L > 0.0 else 0.0
-        ux = lx * inv_L
-        uy = ly * inv_L
-        j0 = -ux
-        j1 = -uy
-        j2 = -(rbx * uy - rby * ux)
-        # dJ/dt (jacobian_rate_kernel)
-        drbx = -w * rby
-        drby = w * rbx
-        dlx = -(vx + drbx)
-        dly = -(vy + drby)
-        proj = ux * dlx + uy * dly
-        dux = (dlx - ux * proj) * inv_L
-        duy = (dly - uy * proj) * inv_L
-        d0 = -dux
-        d1 = -duy
-        d2 = -(drbx * uy + rbx * duy - drby * ux - rby * dux)
-        J[i, 0] = j0
-        J[i, 1] = j1
-        J[i, 2] = j2
-        Jdot[i, 0] = d0
-        Jdot[i, 1] = d1
-        Jdot[i, 2] = d2
-        # drive bias (actuator_bias)
-        Ld = j0 * vx + j1 * vy + j2 * w
-        Jdx = d0 * vx + d1 * vy + d2 * w
-        qdot = Ld * inv_r
-        q = k * Jdx + D * qdot + _coulomb(Fc, qdot, vs)
-        s00 += j0 * j0
-        s01 += j0 * j1
-        s02 += j0 * j2
-        s11 += j1 * j1
-        s12 += j1 * j2
-        s22 += j2 * j2
-        b0 += j0 * q
-        b1 += j1 * q
-        b2 += j2 * q
-        ui = u[i]
-        f0 += j0 * ui
-        f1 += j1 * ui
-        f2 += j2 * ui
+    m = geom.shape[0]
+    if m == 4:
+        ux0, uy0, rbx0, rby0, il0 = _cable_frame(geom[0, 0], geom[0, 1], geom[0, 2], geom[0, 3], x, yp, c, s)
+        ux1, uy1, rbx1, rby1, il1 = _cable_frame(geom[1, 0], geom[1, 1], geom[1, 2], geom[1, 3], x, yp, c, s)
+        ux2, uy2, rbx2, rby2, il2 = _cable_frame(geom[2, 0], geom[2, 1], geom[2, 2], geom[2, 3], x, yp, c, s)
+        ux3, uy3, rbx3, rby3, il3 = _cable_frame(geom[3, 0], geom[3, 1], geom[3, 2], geom[3, 3], x, yp, c, s)
+        a0, a1, a2, e0, e1, e2, qd0, q0 = _cable_rate(ux0, uy0, rbx0, rby0, il0, vx, vy, w, inv_r, k, D)
+        b0, b1, b2, g0, g1, g2, qd1, q1 = _cable_rate(ux1, uy1, rbx1, rby1, il1, vx, vy, w, inv_r, k, D)
+        c0, c1, c2, h0, h1, h2, qd2, q2 = _cable_rate(ux2, uy2, rbx2, rby2, il2, vx, vy, w, inv_r, k, D)
+        d0, d1, d2, i0, i1, i2, qd3, q3 = _cable_rate(ux3, uy3, rbx3, rby3, il3, vx, vy, w, inv_r, k, D)
+        if Fc != 0.0:
+            q0 = q0 + Fc * np.tanh(qd0 / vs)
+            q1 = q1 + Fc * np.tanh(qd1 / vs)
+            q2 = q2 + Fc * np.tanh(qd2 / vs)
+            q3 = q3 + Fc * np.tanh(qd3 / vs)
+        J[0, 0] = a0
+        J[0, 1] = a1
+        J[0, 2] = a2
+        J[1, 0] = b0
+        J[1, 1] = b1
+        J[1, 2] = b2
+        J[2, 0] = c0
+        J[2, 1] = c1
+        J[2, 2] = c2
+        J[3, 0] = d0
+        J[3, 1] = d1
+        J[3, 2] = d2
+        Jdot[0, 0] = e0
+        Jdot[0, 1] = e1
+        Jdot[0, 2] = e2
+        Jdot[1, 0] = g0
+        Jdot[1, 1] = g1
+        Jdot[1, 2] = g2
+        Jdot[2, 0] = h0
+        Jdot[2, 1] = h1
+        Jdot[2, 2] = h2
+        Jdot[3, 0] = i0
+        Jdot[3, 1] = i1
+        Jdot[3, 2] = i2
+        # the sums start from 0.0 in the modular kernels: 0.0 + t = t (up to the sign of a zero)
+        s00 = a0 * a0 + b0 * b0 + c0 * c0 + d0 * d0
+        s01 = a0 * a1 + b0 * b1 + c0 * c1 + d0 * d1
+        s02 = a0 * a2 + b0 * b2 + c0 * c2 + d0 * d2
+        s11 = a1 * a1 + b1 * b1 + c1 * c1 + d1 * d1
+        s12 = a1 * a2 + b1 * b2 + c1 * c2 + d1 * d2
+        s22 = a2 * a2 + b2 * b2 + c2 * c2 + d2 * d2
+        p0 = a0 * q0 + b0 * q1 + c0 * q2 + d0 * q3  # J^T qbias
+        p1 = a1 * q0 + b1 * q1 + c1 * q2 + d1 * q3
+        p2 = a2 * q0 + b2 * q1 + c2 * q2 + d2 * q3
+        u0 = u[0]
+        u1 = u[1]
+        u2 = u[2]
+        u3 = u[3]
+        f0 = a0 * u0 + b0 * u1 + c0 * u2 + d0 * u3  # J^T u
+        f1 = a1 * u0 + b1 * u1 + c1 * u2 + d1 * u3
+        f2 = a2 * u0 + b2 * u1 + c2 * u2 + d2 * u3
+    else:
+        s00 = s01 = s02 = s11 = s12 = s22 = 0.0  # J^T J
+        p0 = p1 = p2 = 0.0  # J^T qbias
+        f0 = f1 = f2 = 0.0  # J^T u
+        for i in range(m):
+            ux, uy, rbx, rby, inv_L = _cable_frame(geom[i, 0], geom[i, 1], geom[i, 2], geom[i, 3], x, yp, c, s)
+            j0, j1, j2, d0, d1, d2, qdot, q = _cable_rate(ux, uy, rbx, rby, inv_L, vx, vy, w, inv_r, k, D)
+            q = q + _coulomb(Fc, qdot, vs)
+            J[i, 0] = j0
+            J[i, 1] = j1
+            J[i, 2] = j2
+            Jdot[i, 0] = d0
+            Jdot[i, 1] = d1
+            Jdot[i, 2] = d2
+            s00 += j0 * j0
+            s01 += j0 * j1
+            s02 += j0 * j2
+            s11 += j1 * j1
+            s12 += j1 * j2
+            s22 += j2 * j2
+            p0 += j0 * q
+            p1 += j1 * q
+            p2 += j2 * q
+            ui = u[i]
+            f0 += j0 * ui
+            f1 += j1 * ui
+            f2 += j2 * ui
+    # Uses of the arrays after the branches. Without them their last uses sit inside the
+    # branches, numba's reference-count pruning gives up on that CFG and every call pays 10
+    # atomic NRT_incref / NRT_decref pairs (~25 % of the kernel).
+    keep = J.shape[0] + Jdot.shape[0] + u.shape[0] + geom.shape[0]  # noqa: F841
     # eq. (15) (equivalent_mass)
     m00 = k * s00 + r * dyn[MASS]
     m11 = k * s11 + r * dyn[MASS]
@@ -315,13 +406,13 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot, Meq, rhs):
     Meq[0, 2] = Meq[2, 0] = m02
     Meq[1, 2] = Meq[2, 1] = m12
     # eq. (2) (platform_bias), eq. (16) and the right-hand side of eq. (20)
-    m = dyn[MASS]
-    h0 = -m * dyn[GX] + dyn[VISC_X] * vx + _coulomb(dyn[COUL_X], vx, vs) - wext[0]
-    h1 = -m * dyn[GY] + dyn[VISC_Y] * vy + _coulomb(dyn[COUL_Y], vy, vs) - wext[1]
-    h2 = dyn[VISC_PHI] * w + _coulomb(dyn[COUL_PHI], w, vs) - wext[2]
-    r0 = f0 - (r * h0 + b0)
-    r1 = f1 - (r * h1 + b1)
-    r2 = f2 - (r * h2 + b2)
+    mass = dyn[MASS]
+    hx = -mass * dyn[GX] + dyn[VISC_X] * vx + _coulomb(dyn[COUL_X], vx, vs) - wext[0]
+    hy = -mass * dyn[GY] + dyn[VISC_Y] * vy + _coulomb(dyn[COUL_Y], vy, vs) - wext[1]
+    hphi = dyn[VISC_PHI] * w + _coulomb(dyn[COUL_PHI], w, vs) - wext[2]
+    r0 = f0 - (r * hx + p0)
+    r1 = f1 - (r * hy + p1)
+    r2 = f2 - (r * hphi + p2)
     rhs[0] = r0
     rhs[1] = r1
     rhs[2] = r2

@@ -20,7 +20,7 @@ import numpy as np
 from cdprlab.config import field
 from cdprlab.control.base import FOSMC, SWITCHING, ControllerKernel, parse_gain
 from cdprlab.errors import ConfigError
-from cdprlab.fractional import Caputo
+from cdprlab.fractional import DEFAULT_HORIZON, Caputo
 
 FRACTIONAL_METHODS = ("fast-l1", "l1", "gl", "gl-short", "oustaloup")
 
@@ -63,9 +63,12 @@ class FractionalSMC:
         Lam = parse_gain(self.Lambda, "", "Lambda")
         K = parse_gain(self.K, "", "K")
         params = np.concatenate([[self.alpha, SWITCHING[self.switching], self.boundary_layer], Lam.ravel(), K.ravel()])
-        horizon = n_steps + 2
-        opts: dict[str, Any] = {"horizon": horizon}
+        opts: dict[str, Any] = {"horizon": n_steps + 2}
         if self.fractional_method == "fast-l1":
+            # Exponentials for a fixed horizon (10^8 steps, 28 h at 1 kHz), not the run's own:
+            # the operator, and so the cost per step, is the same for a 10 s and a 600 s run
+            # (docs/performance.md), and runs of any length share one (cached) build.
+            opts["horizon"] = max(DEFAULT_HORIZON, n_steps + 2)
             opts["tol"] = self.tolerance
         op1 = Caputo(self.alpha, dt, channels=3, method=self.fractional_method, **opts)
         op2 = Caputo(1.0 - self.alpha, dt, channels=3, method=self.fractional_method, **opts)

@@ -33,7 +33,7 @@ Construction (trapezoid rule in ``u = log sigma`` plus lumping of the low nodes)
 Everything is dimensionless: in physical time ``t^(-1-alpha) = dt^(-1-alpha) sum_l w_l
 exp(-(sigma_l / dt) t)`` for ``t`` in ``[dt, M dt]``. ``P`` grows like
 ``log(M) log(1/tol)``; for ``M = 10^8`` it is 47-51 at ``tol = 1e-7``, 63-67 at ``1e-10``
-and 75-79 at ``1e-12`` for ``alpha`` in {0.2, 0.5, 0.8}. Building one set takes ~50 ms and
+and 75-79 at ``1e-12`` for ``alpha`` in {0.2, 0.5, 0.8}. Building one set takes ~10-15 ms and
 is cached.
 """
 
@@ -165,6 +165,10 @@ def soe_kernel(alpha: float, horizon: int, tol: float) -> SumOfExponentials:
         raise ValueError(f"tol must be in [1e-14, 1), got {tol!r}")
     horizon = int(horizon)
     tau = tau_grid(horizon)
+    # Every 8th grid point: a candidate failing there fails on the whole grid (its maximum
+    # there is no larger), so most candidates are rejected at 1/8 of the cost; the accepted
+    # one is verified (and its error measured) on the whole grid as before.
+    coarse = tau[::8]
     h = _trapezoid_step(alpha, tol)
     best: tuple[int, float, int, float, np.ndarray, np.ndarray] | None = None
     for _attempt in range(20):
@@ -173,6 +177,8 @@ def soe_kernel(alpha: float, horizon: int, tol: float) -> SumOfExponentials:
                 nodes, weights = _build(alpha, horizon, tol, c0, m, h)
                 if best is not None and nodes.size >= best[0]:
                     break
+                if relative_error(nodes, weights, alpha, coarse) > tol:
+                    continue
                 err = relative_error(nodes, weights, alpha, tau)
                 if err <= tol:
                     best = (nodes.size, c0, m, err, nodes, weights)

@@ -124,6 +124,30 @@ def _fast_l1_history(decay, a, b, v, y2, y1):
     return h
 
 
+@njit(cache=True, fastmath=_FM)
+def _fast_l1_history3(decay, a, b, v0, v1, v2, y20, y10, y21, y11, y22, y12):
+    """:func:`_fast_l1_history` for three channels in one pass: decay[k], a[k], b[k] are
+    loaded once for the three states (v0, v1, v2: one contiguous block per channel, so the
+    loop still vectorises); returns the three sums."""
+    h0 = 0.0
+    h1 = 0.0
+    h2 = 0.0
+    for k in range(v0.size):
+        d = decay[k]
+        ak = a[k]
+        bk = b[k]
+        n0 = d * v0[k] + ak * y20 + bk * y10
+        n1 = d * v1[k] + ak * y21 + bk * y11
+        n2 = d * v2[k] + ak * y22 + bk * y12
+        v0[k] = n0
+        v1[k] = n1
+        v2[k] = n2
+        h0 += n0
+        h1 += n1
+        h2 += n2
+    return h0, h1, h2
+
+
 @njit(cache=True)
 def _fast_l1_step(params, state, x, out, nch):
     p = int(params[P_SIZE])
@@ -136,15 +160,39 @@ def _fast_l1_step(params, state, x, out, nch):
     xp = 1 + nch
     xpp = 1 + 2 * nch
     vs = 1 + 3 * nch
-    for c in range(nch):
-        y1 = state[xp + c] - state[x0 + c]
-        y2 = state[xpp + c] - state[x0 + c]
+    c = 0
+    while c + 3 <= nch:  # channels three at a time (the controllers' 3 axes): one pass over P
+        y10 = state[xp + c] - state[x0 + c]
+        y11 = state[xp + c + 1] - state[x0 + c + 1]
+        y12 = state[xp + c + 2] - state[x0 + c + 2]
+        y20 = state[xpp + c] - state[x0 + c]
+        y21 = state[xpp + c + 1] - state[x0 + c + 1]
+        y22 = state[xpp + c + 2] - state[x0 + c + 2]
+        o = vs + c * p
+        h0, h1, h2 = _fast_l1_history3(
+            decay, a, b, state[o : o + p], state[o + p : o + 2 * p], state[o + 2 * p : o + 3 * p],
+            y20, y10, y21, y11, y22, y12,
+        )  # fmt: skip
+        r0 = c_loc * (x[c] - state[xp + c]) + c_prev * y10 - h0
+        r1 = c_loc * (x[c + 1] - state[xp + c + 1]) + c_prev * y11 - h1
+        r2 = c_loc * (x[c + 2] - state[xp + c + 2]) + c_prev * y12 - h2
+        for j in range(c, c + 3):
+            state[xpp + j] = state[xp + j]
+            state[xp + j] = x[j]
+        out[c] = r0
+        out[c + 1] = r1
+        out[c + 2] = r2
+        c += 3
+    for j in range(c, nch):
+        y1 = state[xp + j] - state[x0 + j]
+        y2 = state[xpp + j] - state[x0 + j]
         h = 0.0
         if p > 0:
-            h = _fast_l1_history(decay, a, b, state[vs + c * p : vs + (c + 1) * p], y2, y1)
-        out[c] = c_loc * (x[c] - state[xp + c]) + c_prev * y1 - h
-        state[xpp + c] = state[xp + c]
-        state[xp + c] = x[c]
+            h = _fast_l1_history(decay, a, b, state[vs + j * p : vs + (j + 1) * p], y2, y1)
+        r = c_loc * (x[j] - state[xp + j]) + c_prev * y1 - h
+        state[xpp + j] = state[xp + j]
+        state[xp + j] = x[j]
+        out[j] = r
 
 
 @njit(cache=True, fastmath=_FM)
@@ -216,7 +264,10 @@ def _oustaloup_step(params, state, x, out, nch):
 
 @njit(cache=True)
 def caputo_step(code, params, state, x, out):
-    """Write D^alpha x_n into ``out`` and advance ``state`` (see the module docstring)."""
+    """Write D^alpha x_n into ``out`` and advance ``state`` (see the module docstring).
+
+    ``x`` and ``out`` may be the same array for fast-l1 and the identity.
+    """
     nch = int(params[P_CH])
     n = state[0]
     hmax = params[P_HORIZON]
