@@ -154,3 +154,10 @@ def test_bad_csv_path(text, words, tmp_path, capsys, monkeypatch):
     ]
     code, err = run_cli(args, capsys, monkeypatch)
     assert code == 2 and "trajectory.file" in err and words in err and "Traceback" not in err, err
+
+
+def test_listing_commands(capsys, monkeypatch):
+    for command, expected in (("experiments", "paper-case2"), ("robots", "planar-8"), ("studies", "paper-robustness")):
+        monkeypatch.setattr(sys, "argv", ["cdprlab", command])
+        cli.main()
+        assert expected in capsys.readouterr().out

@@ -6,6 +6,7 @@ on stderr and exit with status 2; anything else is a bug and keeps its traceback
 
 from __future__ import annotations
 
+import re
 import sys
 import time
 from pathlib import Path
@@ -110,14 +111,37 @@ def robots() -> None:
         console.print(f"{name}: {r.cables} cables, m = {r.mass} kg, I_z = {r.inertia} kg m^2, r = {r.drum_radius} m")
 
 
+def _first_sentence(path: Path) -> str:
+    """The leading comment block of a preset file, up to its first full stop."""
+    words = []
+    for line in path.read_text().splitlines():
+        if not line.startswith("#"):
+            break
+        words.append(line.lstrip("# ").strip())
+    text = " ".join(w for w in words if w)
+    end = re.search(r"\.\s+(?=[A-Z])", text)  # not at "eqs. 29"
+    return text if end is None else text[: end.start() + 1]
+
+
 @app.command()
 def experiments() -> None:
     """List the experiment presets."""
     from cdprlab.experiment import preset_names, resolve_experiment
 
     for name in preset_names():
-        first = resolve_experiment(name).read_text().splitlines()[0].lstrip("# ")
-        console.print(f"{name}: {first}")
+        console.print(f"[bold]{name}[/bold]: {_first_sentence(resolve_experiment(name))}")
+
+
+@app.command()
+def studies() -> None:
+    """List the study presets (for sweep, montecarlo and tune)."""
+    from importlib import resources
+
+    from cdprlab.studies import preset_names
+
+    folder = resources.files("cdprlab") / "data" / "studies"
+    for name in preset_names():
+        console.print(f"[bold]{name}[/bold]: {_first_sentence(Path(str(folder / f'{name}.toml')))}")
 
 
 @reproduce_app.command("paper")
