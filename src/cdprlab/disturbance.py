@@ -95,8 +95,8 @@ def compile_disturbance(dist: Disturbance, duration: float, seed: np.random.Seed
         steps = np.array([[dist.step_time, *dist.step_value]])
     table_dt = 1e-3
     n = int(np.ceil(duration / table_dt)) + 2
-    table = np.zeros((n, 3))
-    used = False
+    used = "random" in parts or "csv" in parts
+    table = np.zeros((n, 3) if used else (1, 3))  # one zero row when there is no table
     if "random" in parts:
         from scipy.signal import butter, sosfiltfilt
 
@@ -106,15 +106,11 @@ def compile_disturbance(dist: Disturbance, duration: float, seed: np.random.Seed
         noise = sosfiltfilt(sos, white, axis=0)[1000 : 1000 + n]
         noise /= noise.std(axis=0)
         table += noise * np.asarray(dist.random_std)
-        used = True
     if "csv" in parts:
         data = _load_csv(Path(dist.file), dist.file)
         ts = np.arange(n) * table_dt
         for k in range(3):
             table[:, k] += np.interp(ts, data[:, 0], data[:, k + 1], left=0.0, right=0.0)
-        used = True
-    if not used:
-        table = np.zeros((1, 3))
     return CompiledDisturbance(sines, np.ascontiguousarray(steps), np.ascontiguousarray(table), table_dt)
 
 

@@ -200,7 +200,22 @@ class Experiment:
         return config.dumps_toml(self.to_mapping())
 
     def with_overrides(self, overrides: dict[str, Any]) -> Experiment:
-        return experiment_from_mapping(apply_overrides(self.to_mapping(), overrides, self.source), self.source, None)
+        data = apply_overrides(self.to_mapping(), overrides, self.source)
+        touched = {key.split(".")[0] for key in overrides or {}}
+        if touched & {"robot", "uncertainty"}:
+            return experiment_from_mapping(data, self.source, None)
+        # The robots are unchanged (and were validated with this experiment): rebuild and check
+        # only the overridden sections, exactly as experiment_from_mapping does (same errors).
+        changes: dict[str, Any] = {}
+        for section in _SECTION_BUILDERS:
+            if section in touched:
+                changes[section] = _build_section(section, data, self.source, None)
+        if "name" in touched:
+            changes["name"] = _check_name(data, self.source)
+        exp = dataclasses.replace(self, **changes)
+        if "trajectory" in touched or "simulation" in touched:
+            _check_start(exp)
+        return exp
 
 
 SECTIONS = (
@@ -299,7 +314,24 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
         "robot" if robot_data else "",
     )
 
-    trajectory = trajectory_from_mapping(dict(data.get("trajectory", {})), source, base_dir)
+    sections = {name: _build_section(name, data, source, base_dir) for name in _SECTION_BUILDERS}
+    name = _check_name(data, source)
+    exp = Experiment(
+        robot=robot,
+        robot_base=base,
+        **sections,
+        name=name,
+        source=source,
+    )
+    true = exp.true_robot
+    from cdprlab.robot import validate_robot
+
+    validate_robot(true, source, "uncertainty")
+    _check_start(exp)
+    return exp
+
+
+def _build_controller(data: dict[str, Any], source: str, base_dir: Path | None) -> Controller:
     ctrl_data = dict(data.get("controller", {"type": "hold"}))
     kind = ctrl_data.get("type")
     if kind not in CONTROLLERS:
@@ -310,33 +342,47 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
         )
     controller: Controller = config.build(CONTROLLERS[kind], ctrl_data, source, "controller")
     controller.check(source)
+    return controller
+
+
+def _build_allocation(data: dict[str, Any], source: str, base_dir: Path | None) -> Allocation:
     allocation = config.build(Allocation, data.get("allocation", {}), source, "allocation")
     allocation.check(source)
-    disturbance = disturbance_from_mapping(dict(data.get("disturbance", {})), source, base_dir)
-    uncertainty = config.build(Uncertainty, data.get("uncertainty", {}), source, "uncertainty")
+    return allocation
+
+
+def _build_simulation(data: dict[str, Any], source: str, base_dir: Path | None) -> Simulation:
     simulation = config.build(Simulation, data.get("simulation", {}), source, "simulation")
     simulation.check(source)
+    return simulation
+
+
+# the sections after [robot], each built and checked from the experiment's mapping
+_SECTION_BUILDERS = {
+    "trajectory": lambda data, source, base_dir: trajectory_from_mapping(
+        dict(data.get("trajectory", {})), source, base_dir
+    ),
+    "controller": _build_controller,
+    "allocation": _build_allocation,
+    "disturbance": lambda data, source, base_dir: disturbance_from_mapping(
+        dict(data.get("disturbance", {})), source, base_dir
+    ),
+    "uncertainty": lambda data, source, base_dir: config.build(
+        Uncertainty, data.get("uncertainty", {}), source, "uncertainty"
+    ),
+    "simulation": _build_simulation,
+}
+
+
+def _build_section(section: str, data: dict[str, Any], source: str, base_dir: Path | None) -> Any:
+    return _SECTION_BUILDERS[section](data, source, base_dir)
+
+
+def _check_name(data: dict[str, Any], source: str) -> str:
     name = data.get("name", "experiment")
     if not isinstance(name, str):
         raise ConfigError(source, "name", "expected a string")
-    exp = Experiment(
-        robot=robot,
-        robot_base=base,
-        trajectory=trajectory,
-        controller=controller,
-        allocation=allocation,
-        disturbance=disturbance,
-        uncertainty=uncertainty,
-        simulation=simulation,
-        name=name,
-        source=source,
-    )
-    true = exp.true_robot
-    from cdprlab.robot import validate_robot
-
-    validate_robot(true, source, "uncertainty")
-    _check_start(exp)
-    return exp
+    return name
 
 
 def start_pose(exp: Experiment) -> np.ndarray:

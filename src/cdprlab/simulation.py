@@ -550,16 +550,17 @@ def simulate(experiment: Experiment) -> Result:
     y0 = np.concatenate([X0, np.zeros(3)])
     m = nominal.cables
     n_rec = n // sim.record_every + 1
+    # np.empty: the loop writes every field of each recorded row, and only those rows are kept
     rec = {
-        "t": np.zeros(n_rec),
-        "X": np.zeros((n_rec, 3)),
-        "Xdot": np.zeros((n_rec, 3)),
-        "ref": np.zeros((n_rec, 6)),
-        "u": np.zeros((n_rec, m)),
-        "tension": np.zeros((n_rec, m)),
-        "s": np.zeros((n_rec, 3)),
-        "w": np.zeros((n_rec, 3)),
-        "lam": np.zeros(n_rec),
+        "t": np.empty(n_rec),
+        "X": np.empty((n_rec, 3)),
+        "Xdot": np.empty((n_rec, 3)),
+        "ref": np.empty((n_rec, 6)),
+        "u": np.empty((n_rec, m)),
+        "tension": np.empty((n_rec, m)),
+        "s": np.empty((n_rec, 3)),
+        "w": np.empty((n_rec, 3)),
+        "lam": np.empty(n_rec),
     }
     events = np.zeros((sim.max_events, 4))
     counters = np.zeros(NCOUNT)
