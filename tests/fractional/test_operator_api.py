@@ -194,3 +194,24 @@ def test_bad_samples():
         caputo(np.zeros(3), 2.0, 1e-3)
     with pytest.raises(ValueError, match="samples"):
         caputo(np.zeros((2, 2, 2)), 0.5, 1e-3)
+
+
+def test_borrowed_view_is_the_slice_and_writes_through():
+    """The kernels' reference-count-free views (operators._view) against NumPy slicing."""
+    from cdprlab.fractional.operators import _view
+
+    @njit
+    def scale_view(arr, start, length, factor):
+        v = _view(arr, start, length)
+        for k in range(v.size):
+            v[k] *= factor
+        return v.copy()
+
+    rng = np.random.default_rng(3)
+    for start, length in ((0, 10), (3, 5), (7, 0), (0, 0), (9, 1)):
+        arr = rng.standard_normal(10)
+        expected = arr.copy()
+        expected[start : start + length] *= 2.5
+        got = scale_view(arr, start, length, 2.5)
+        np.testing.assert_array_equal(arr, expected)  # written through, nothing else touched
+        np.testing.assert_array_equal(got, expected[start : start + length])

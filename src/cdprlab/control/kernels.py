@@ -48,7 +48,8 @@ def _model_output(Meq, heq, acc, v):
         v[a] = Meq[a, 0] * acc[0] + Meq[a, 1] * acc[1] + Meq[a, 2] * acc[2] + heq[a]
 
 
-@njit(cache=True, error_model="numpy")
+# inline='always' into the closed loop: no reference counting on its 20 array arguments per step
+@njit(cache=True, error_model="numpy", inline="always")
 def controller_step(
     code,
     params,

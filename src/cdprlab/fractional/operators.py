@@ -61,7 +61,9 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 from scipy import special
 
 from cdprlab.fractional.exponentials import DEFAULT_HORIZON, soe_kernel
@@ -107,8 +109,44 @@ P_CODE, P_ALPHA, P_DT, P_CH, P_IDENT, P_HORIZON, P_SIZE, P_C0, P_C1 = range(9)
 # ----------------------------------------------------------------------------- kernels
 
 
-# The inner loops take slices: LLVM vectorises them (separate arrays); indexing the whole
-# params / state arrays through offsets measured 2-3x slower (no vectorisation).
+# The inner loops take views: LLVM vectorises them (separate arrays); indexing the whole
+# params / state arrays through offsets measured 2-3x slower (no vectorisation). The views
+# are made by `_view`, not by slicing: a numba slice increments and decrements the parent's
+# reference count (two atomic operations each), which numba's pruning does not remove here;
+# the 6 slices of one fast-l1 step cost ~90 ns of a ~215 ns step (Intel Xeon, 3 channels,
+# P = 67), the views nothing (same results, bit for bit). See docs/performance.md.
+
+
+@intrinsic
+def _view(typingctx, arr, start, length):
+    """``arr[start : start + length]`` of a 1-D C-contiguous array, without reference counting.
+
+    The view borrows ``arr``'s memory (no meminfo): use it only while ``arr`` is alive, inside
+    the kernel that made it, and only with ``0 <= start <= start + length <= arr.size`` (not
+    checked, as a kernel's indexing is not).
+    """
+    if not (isinstance(arr, types.Array) and arr.ndim == 1 and arr.layout == "C"):
+        return None
+    view_type = types.Array(arr.dtype, 1, "C")
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(signature.args[0])(context, builder, args[0])
+        out = context.make_array(view_type)(context, builder)
+        first = context.cast(builder, args[1], signature.args[1], types.intp)
+        count = context.cast(builder, args[2], signature.args[2], types.intp)
+        itemsize = context.get_constant(types.intp, context.get_abi_sizeof(context.get_data_type(arr.dtype)))
+        context.populate_array(
+            out,
+            data=builder.gep(src.data, [first]),
+            shape=cgutils.pack_array(builder, [count]),
+            strides=cgutils.pack_array(builder, [itemsize]),
+            itemsize=itemsize,
+            meminfo=None,
+        )
+        return out._getvalue()
+
+    return view_type(arr, start, length), codegen
+
 
 _FM = {"reassoc", "contract", "nsz"}
 
@@ -148,14 +186,16 @@ def _fast_l1_history3(decay, a, b, v0, v1, v2, y20, y10, y21, y11, y22, y12):
     return h0, h1, h2
 
 
-@njit(cache=True)
+# inline='always' (numba IR inlining into caputo_step): the call kept ~25 ns of reference
+# counting on the array arguments per step; its loop stays in _fast_l1_history3 (vectorised).
+@njit(cache=True, inline="always")
 def _fast_l1_step(params, state, x, out, nch):
     p = int(params[P_SIZE])
     c_loc = params[P_C0]
     c_prev = params[P_C1]
-    decay = params[HDR : HDR + p]
-    a = params[HDR + p : HDR + 2 * p]
-    b = params[HDR + 2 * p : HDR + 3 * p]
+    decay = _view(params, HDR, p)
+    a = _view(params, HDR + p, p)
+    b = _view(params, HDR + 2 * p, p)
     x0 = 1
     xp = 1 + nch
     xpp = 1 + 2 * nch
@@ -170,7 +210,7 @@ def _fast_l1_step(params, state, x, out, nch):
         y22 = state[xpp + c + 2] - state[x0 + c + 2]
         o = vs + c * p
         h0, h1, h2 = _fast_l1_history3(
-            decay, a, b, state[o : o + p], state[o + p : o + 2 * p], state[o + 2 * p : o + 3 * p],
+            decay, a, b, _view(state, o, p), _view(state, o + p, p), _view(state, o + 2 * p, p),
             y20, y10, y21, y11, y22, y12,
         )  # fmt: skip
         r0 = c_loc * (x[c] - state[xp + c]) + c_prev * y10 - h0
@@ -188,7 +228,7 @@ def _fast_l1_step(params, state, x, out, nch):
         y2 = state[xpp + j] - state[x0 + j]
         h = 0.0
         if p > 0:
-            h = _fast_l1_history(decay, a, b, state[vs + j * p : vs + (j + 1) * p], y2, y1)
+            h = _fast_l1_history(decay, a, b, _view(state, vs + j * p, p), y2, y1)
         r = c_loc * (x[j] - state[xp + j]) + c_prev * y1 - h
         state[xpp + j] = state[xp + j]
         state[xp + j] = x[j]
@@ -208,10 +248,10 @@ def _dot_backward(d, hist, n):
 def _l1_step(params, state, x, out, nch, n):
     cap = int(params[P_SIZE])  # history length per channel = horizon + 1
     c_loc = params[P_C0]
-    d = params[HDR : HDR + cap]
+    d = _view(params, HDR, cap)
     hs = 1 + nch
     for c in range(nch):
-        hist = state[hs + c * cap : hs + (c + 1) * cap]
+        hist = _view(state, hs + c * cap, cap)
         y = x[c] - state[1 + c]
         hist[n] = y
         out[c] = c_loc * (y - _dot_backward(d, hist, n))
@@ -232,12 +272,12 @@ def _gl_sum(g, ring, idx, kmax, length):
 def _gl_step(params, state, x, out, nch, n):
     length = int(params[P_SIZE])  # ring length = memory + 1
     scale = params[P_C0]
-    g = params[HDR : HDR + length]
+    g = _view(params, HDR, length)
     idx = n % length
     kmax = min(n, length - 1)
     rs = 1 + nch
     for c in range(nch):
-        ring = state[rs + c * length : rs + (c + 1) * length]
+        ring = _view(state, rs + c * length, length)
         ring[idx] = x[c] - state[1 + c]
         out[c] = scale * _gl_sum(g, ring, idx, kmax, length)
 
@@ -262,7 +302,9 @@ def _oustaloup_step(params, state, x, out, nch):
         out[c] = v
 
 
-@njit(cache=True)
+# inline='always': inlined into its njit callers (the controllers, caputo_run), which saves the
+# reference counting on its array arguments at every call (see docs/performance.md).
+@njit(cache=True, inline="always")
 def caputo_step(code, params, state, x, out):
     """Write D^alpha x_n into ``out`` and advance ``state`` (see the module docstring).
 
