@@ -265,6 +265,7 @@ def batch(quick: bool) -> list[Row]:
     exp = load_experiment("paper-case2")
     rows: list[Row] = []
     rates: dict[int, float] = {}
+    dt_10k = float("nan")
 
     def timed(fn: Callable[[], Any]) -> float:
         start = time.perf_counter()
@@ -287,22 +288,20 @@ def batch(quick: bool) -> list[Row]:
             with ProcessPoolExecutor(workers) as pool:
                 simulate_many(exp, [{}] * (2 * workers), executor=pool)  # warm the workers
                 dt = timed(lambda pool=pool: simulate_many(exp, [{}] * n, executor=pool))
+                if workers == 2 and simulate_many is not None and not quick:
+                    # the target itself, measured: 10,000 runs (seeds spawned, metrics returned)
+                    dt_10k = timed(lambda pool=pool: simulate_many(exp, [{}] * 10000, executor=pool))
             label = f"simulate_many, ProcessPoolExecutor({workers})"
         rates[workers] = n / dt
         rows.append(row("batch", label, n / dt, "runs/s", runs=n))
     if 1 in rates and 2 in rates:
         speedup = rates[2] / rates[1]
         rows.append(row("batch", "2 processes / 1 process", speedup, "ratio", ">= 1.8", speedup >= 1.8))
-        rows.append(
-            row(
-                "batch",
-                "10,000 runs on 2 processes (extrapolated)",
-                10000 / rates[2],
-                "s",
-                "< 60",
-                10000 / rates[2] < 60,
-            )
-        )
+        if quick:
+            label, seconds = "10,000 runs on 2 processes (extrapolated from the rate above)", 10000 / rates[2]
+        else:
+            label, seconds = "10,000 runs on 2 processes (measured)", dt_10k
+        rows.append(row("batch", label, seconds, "s", "< 60", seconds < 60))
     return rows
 
 

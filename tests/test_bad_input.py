@@ -161,3 +161,36 @@ def test_listing_commands(capsys, monkeypatch):
         monkeypatch.setattr(sys, "argv", ["cdprlab", command])
         cli.main()
         assert expected in capsys.readouterr().out
+
+
+WITH_OVERRIDES_CASES = [
+    {"simulation.seed": 7},
+    {"controller.alpha": 0.6, "disturbance.type": "none"},
+    {"trajectory.radius": 0.12, "name": "smaller"},
+    {"controller.type": "pid"},
+    {"uncertainty.mass_scale": 1.1},
+    {"simulation.initial_offset": [1.2, 0.0, 0.0]},  # start pose outside the frame
+    {"trajectory.radius": 0.9},  # leaves the frame at once? (same answer either way)
+    {"controller.alpha": 1.5},
+    {"controler.alpha": 0.5},
+    {"allocation.margin": -1.0},
+]
+
+
+@pytest.mark.parametrize("overrides", WITH_OVERRIDES_CASES, ids=[str(c) for c in WITH_OVERRIDES_CASES])
+def test_with_overrides_equals_loading_with_the_overrides(overrides):
+    """Experiment.with_overrides (which rebuilds only the touched sections) against the full load path."""
+    from cdprlab.errors import ConfigError
+    from cdprlab.experiment import load_experiment
+
+    base = load_experiment("paper-case2")
+    try:
+        expected = load_experiment("paper-case2", overrides)
+    except ConfigError as exc:
+        with pytest.raises(ConfigError) as got:
+            base.with_overrides(overrides)
+        assert str(got.value) == str(exc)
+        return
+    got = base.with_overrides(overrides)
+    assert got.to_mapping() == expected.to_mapping()
+    assert got == expected

@@ -38,7 +38,7 @@ from cdprlab.errors import CdprlabError, ConfigError
 # A base experiment: an Experiment, or (preset name or file, overrides) to be loaded in the worker.
 Base = Any
 
-_WORKSPACE_CACHE: dict[str, str | None] = {}
+_WORKSPACE_CACHE: dict[Any, str | None] = {}
 _BASE_CACHE: dict[str, Any] = {}
 _LOCK = threading.Lock()
 
@@ -103,9 +103,16 @@ def derive(base: Base, overrides: Mapping[str, Any] | None, seed: int | None = N
     return load_experiment(name, {**dict(fixed), **ov})
 
 
-def _workspace_key(exp) -> str:
+def _workspace_key(exp) -> Any:
+    """What the workspace check depends on: nominal robot, path, duration (and source, for the message)."""
     from cdprlab import config
 
+    key = (exp.robot, exp.trajectory, exp.simulation.duration, exp.source)
+    try:
+        hash(key)  # frozen dataclasses of plain values: a cheap exact key
+        return key
+    except TypeError:
+        pass
     return json.dumps(
         [config.to_mapping(exp.robot), config.to_mapping(exp.trajectory), exp.simulation.duration, exp.source],
         sort_keys=True,

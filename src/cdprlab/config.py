@@ -9,6 +9,7 @@ file, the dotted key and the problem.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 import types
@@ -131,8 +132,7 @@ def build(cls: type[T], data: Mapping[str, Any], source: str, prefix: str) -> T:
     """
     if not isinstance(data, Mapping):
         raise ConfigError(source, prefix, f"expected a table, got {data!r}")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    hints, fields = _schema(cls)  # type: ignore[arg-type]
     unknown = sorted(set(data) - set(fields))
     if unknown:
         known = ", ".join(sorted(fields))
@@ -148,6 +148,12 @@ def build(cls: type[T], data: Mapping[str, Any], source: str, prefix: str) -> T:
         _apply_check(value, f.metadata.get("check", ""), source, key)
         kwargs[name] = value
     return cls(**kwargs)
+
+
+@functools.cache
+def _schema(cls: type) -> tuple[dict[str, Any], dict[str, dataclasses.Field]]:
+    """The resolved type hints and the fields of a dataclass (resolving the hints costs ~0.1 ms)."""
+    return typing.get_type_hints(cls), {f.name: f for f in dataclasses.fields(cls)}
 
 
 def _join(prefix: str, name: str) -> str:

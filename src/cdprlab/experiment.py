@@ -200,12 +200,15 @@ class Experiment:
         return config.dumps_toml(self.to_mapping())
 
     def with_overrides(self, overrides: dict[str, Any]) -> Experiment:
-        data = apply_overrides(self.to_mapping(), overrides, self.source)
         touched = {key.split(".")[0] for key in overrides or {}}
-        if touched & {"robot", "uncertainty"}:
+        if touched & {"robot", "uncertainty"} or not touched <= set(SECTIONS):
+            data = apply_overrides(self.to_mapping(), overrides, self.source)
             return experiment_from_mapping(data, self.source, None)
-        # The robots are unchanged (and were validated with this experiment): rebuild and check
-        # only the overridden sections, exactly as experiment_from_mapping does (same errors).
+        # The robots are unchanged (and were validated with this experiment): map, override,
+        # rebuild and check only the overridden sections, exactly as experiment_from_mapping
+        # does (same errors).
+        mapping = {"name": self.name} | {s: config.to_mapping(getattr(self, s)) for s in touched - {"name"}}
+        data = apply_overrides(mapping, overrides, self.source)
         changes: dict[str, Any] = {}
         for section in _SECTION_BUILDERS:
             if section in touched:
@@ -213,8 +216,10 @@ class Experiment:
         if "name" in touched:
             changes["name"] = _check_name(data, self.source)
         exp = dataclasses.replace(self, **changes)
-        if "trajectory" in touched or "simulation" in touched:
-            _check_start(exp)
+        if ("trajectory" in touched or "simulation" in touched) and not np.array_equal(
+            start_pose(exp), start_pose(self)
+        ):
+            _check_start(exp)  # a new start pose (the old one was checked with this experiment)
         return exp
 
 

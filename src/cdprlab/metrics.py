@@ -52,7 +52,8 @@ def hf_share(u: np.ndarray, dt: float, cutoff: float) -> float:
     if u.shape[0] < 4:
         return float("nan")
     x = u - u.mean(axis=0)
-    spec = np.abs(np.fft.rfft(x, axis=0)) ** 2
+    coef = np.fft.rfft(x, axis=0)
+    spec = coef.real**2 + coef.imag**2
     freq = np.fft.rfftfreq(u.shape[0], dt)
     total = spec.sum()
     if total == 0:
