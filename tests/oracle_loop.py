@@ -271,8 +271,8 @@ def run(exp) -> dict[str, np.ndarray]:
             ) / r
             lam = min_tension_lambda(tau_p, -nvec / r, lo, hi)
             u = u_p + lam * nvec
-        if sim.computation_delay:
-            u_apply, u_prev = u_prev, u
+        if sim.computation_delay:  # the previous sample's u; u_0 during the first period
+            u_apply, u_prev = (u_prev if k > 0 else u), u
         else:
             u_apply = u
         if sim.torque_saturation:

@@ -81,6 +81,13 @@ EXPERIMENT_CASES = {
     "unknown switching": (None, ["--set", "controller.switching=signum"], "controller.switching", "unknown"),
     "bad --set syntax": (None, ["--set", "controller.alpha"], "controller.alpha", "key=value"),
     "unknown section": (None, ["--set", "controler.alpha=0.5"], "controler.alpha", "not a valid key"),
+    "negative seed": (None, ["--set", "simulation.seed=-1"], "simulation.seed", "non-negative"),
+    "gain not a number": (None, ["--set", "controller.K=abc"], "controller.K", "matrix of numbers"),
+    "ragged gain matrix": (None, ["--set", "controller.Lambda=[[1.0, 2.0], [3.0]]"], "controller.Lambda", "matrix of numbers"),
+    "hold margin above t_max": ("paper-hold", ["--set", "controller.margin=100"], "controller.margin", "not below t_max"),
+    "hold margin infeasible": ("paper-hold", ["--set", "controller.margin=50"], "controller.margin", "hold the platform"),
+    "run too long to record": (None, ["--set", "simulation.duration=1e8"], "simulation.duration", "record_every"),
+    "bracketed text kept (no markup)": (None, ["--set", "uncertainty.anchor_error=[[0.0, 0.0]]"], "uncertainty.anchor_error", "[dx, dy]"),
 }  # fmt: skip
 
 
@@ -194,3 +201,25 @@ def test_with_overrides_equals_loading_with_the_overrides(overrides):
     got = base.with_overrides(overrides)
     assert got.to_mapping() == expected.to_mapping()
     assert got == expected
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["nosuchcommand"], "No such command"),
+        (["run"], "Missing argument"),
+        (["run", "paper-case2", "--bogus"], "No such option"),
+    ],
+)
+def test_usage_errors_exit_2_without_traceback(args, words, capsys, monkeypatch):
+    code, err = run_cli(args, capsys, monkeypatch)
+    assert code == 2 and words in err and "Traceback" not in err, err
+
+
+def test_output_folder_that_cannot_be_made(tmp_path, capsys, monkeypatch):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    for out, words in ((a_file, "is an existing file"), (a_file / "sub", "cannot create the output folder")):
+        code, err = run_cli(["run", "paper-case2", "--out", str(out)], capsys, monkeypatch)
+        assert code == 2 and str(out) in err and words in err, err
+        assert err.count("\n") == 1 and "Traceback" not in err

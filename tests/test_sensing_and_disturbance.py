@@ -39,8 +39,9 @@ def test_computation_delay_applies_the_previous_sample():
     base = {"simulation.duration": 1.0}
     now = simulate(load_experiment("paper-case2", base))
     late = simulate(load_experiment("paper-case2", {**base, "simulation.computation_delay": True}))
-    np.testing.assert_array_equal(late.u[0], 0.0)
+    np.testing.assert_array_equal(late.u[0], now.u[0])  # the first period holds u_0 (no torque-free start)
     np.testing.assert_array_equal(late.u[1], now.u[0])  # u computed at t_0 (same start state) applied at t_1
+    assert late.counters["slack_samples"] == 0 and late.accumulators["tension_min"] > 0
     assert late.completed and late.metrics()["rmse"] > now.metrics()["rmse"] * 0.5
 
 

@@ -167,14 +167,12 @@ def main() -> None:
     try:
         app(standalone_mode=False)
     except CdprlabError as exc:
-        err_console.print(f"cdprlab: error: {exc}", highlight=False, soft_wrap=True)
+        err_console.print(f"cdprlab: error: {exc}", highlight=False, markup=False, soft_wrap=True)
         sys.exit(2)
     except typer.Abort:
         sys.exit(1)
-    except Exception as exc:  # click usage errors have exit code 2 of their own
-        import click
-
-        if isinstance(exc, click.ClickException):
+    except Exception as exc:  # click's usage errors (typer vendors its own click) carry exit code 2
+        if callable(getattr(exc, "show", None)) and isinstance(getattr(exc, "exit_code", None), int):
             exc.show()
             sys.exit(exc.exit_code)
         raise

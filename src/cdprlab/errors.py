@@ -33,3 +33,7 @@ class WorkspaceError(CdprlabError):
 
 class KinematicsError(CdprlabError):
     """Forward kinematics did not converge, or a pose is singular."""
+
+
+class OutputError(CdprlabError):
+    """An output folder that cannot be created (its parent is a file, no permission, ...)."""

@@ -110,7 +110,7 @@ class Simulation:
         (0.01, -0.01, 0.0),
         doc="start pose minus the path's first pose (m, m, rad); the platform starts at rest",
     )
-    seed: int = field(0, doc="seed of every random number in the run")
+    seed: int = field(0, check="nonnegative", doc="seed of every random number in the run")
     stop_on_slack: bool = field(False, doc="end the run at the first slack cable")
     torque_saturation: bool = field(True, doc="limit |u| to the drive's torque (recorded as events)")
     computation_delay: bool = field(False, doc="apply u one control period after its sample")
@@ -160,6 +160,15 @@ class Simulation:
             raise ConfigError(source, "simulation.record_every", "must be >= 1")
         if self.max_events < 0:
             raise ConfigError(source, "simulation.max_events", "must be >= 0")
+        # the recorded series are preallocated: refuse a run whose arrays cannot fit in memory
+        samples = self.n_steps // self.record_every + 1
+        gib = samples * 40 * 8 / 2**30  # ~28-40 doubles per recorded sample (4-8 cables)
+        if gib > 8.0:
+            raise ConfigError(
+                source,
+                "simulation.duration",
+                f"{samples:,} recorded samples need ~{gib:.0f} GiB; raise simulation.record_every or shorten the run",
+            )
 
 
 @dataclass(frozen=True)
@@ -220,6 +229,8 @@ class Experiment:
             start_pose(exp), start_pose(self)
         ):
             _check_start(exp)  # a new start pose (the old one was checked with this experiment)
+        if touched & {"controller", "trajectory", "simulation"}:
+            _check_hold(exp)
         return exp
 
 
@@ -333,6 +344,7 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
 
     validate_robot(true, source, "uncertainty")
     _check_start(exp)
+    _check_hold(exp)
     return exp
 
 
@@ -394,6 +406,25 @@ def start_pose(exp: Experiment) -> np.ndarray:
     from cdprlab.trajectory import sample
 
     return sample(exp.trajectory, [0.0])[0, :3] + np.asarray(exp.simulation.initial_offset)
+
+
+def _check_hold(exp: Experiment) -> None:
+    """The hold controller's torques must exist: tensions in [t_min + margin, t_max] at the start."""
+    from cdprlab.control.constant import Hold
+    from cdprlab.errors import InfeasibleTensions
+
+    ctrl = exp.controller
+    if not isinstance(ctrl, Hold):
+        return
+    lo, hi = exp.robot.tension_min + ctrl.margin, exp.robot.tension_max
+    if not lo < hi:
+        raise ConfigError(exp.source, "controller.margin", f"t_min + margin = {lo:g} N is not below t_max = {hi:g} N")
+    try:
+        ctrl.torques(exp.robot, start_pose(exp))
+    except InfeasibleTensions as exc:
+        raise ConfigError(
+            exp.source, "controller.margin", f"no tensions in [{lo:g}, {hi:g}] N hold the platform at its start: {exc}"
+        ) from None
 
 
 def _check_start(exp: Experiment) -> None:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 import cdprlab
+from cdprlab.errors import OutputError
 
 
 @contextlib.contextmanager
@@ -24,8 +25,13 @@ def atomic_folder(folder: Path) -> Iterator[Path]:
     On any error the temporary folder is removed and ``folder`` is left as it was.
     """
     folder = Path(folder)
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.tmp-", dir=folder.parent))
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"{folder}: the output folder is an existing file")
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.tmp-", dir=folder.parent))
+    except OSError as exc:
+        raise OutputError(f"{folder}: cannot create the output folder: {exc.strerror or exc}") from None
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes 0700; give the folder the usual permissions

@@ -306,9 +306,9 @@ def closed_loop(
         else:
             for i in range(m):
                 u[i] = out[i]
-        if sensing[S_DELAY] > 0.0:
+        if sensing[S_DELAY] > 0.0:  # u_(k-1); during the first period the drives hold u_0
             for i in range(m):
-                u_apply[i] = u_prev[i]
+                u_apply[i] = u_prev[i] if k > 0 else u[i]
                 u_prev[i] = u[i]
         else:
             for i in range(m):

@@ -49,7 +49,12 @@ class ControllerKernel:
 
 def parse_gain(value, source: str, key: str, positive_definite: bool = True) -> np.ndarray:
     """A gain given as a scalar, a 3-list (diagonal) or a 3x3 list; checked SPD when asked."""
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(
+            source, key, f"expected a number, 3 diagonal entries or a 3x3 matrix of numbers, got {value!r}"
+        ) from None
     if arr.ndim == 0:
         arr = np.eye(3) * float(arr)
     elif arr.shape == (3,):
