@@ -173,8 +173,8 @@ def main() -> None:
         sys.exit(1)
     except Exception as exc:  # click's usage errors (typer vendors its own click) carry exit code 2
         if callable(getattr(exc, "show", None)) and isinstance(getattr(exc, "exit_code", None), int):
-            exc.show()
-            sys.exit(exc.exit_code)
+            exc.show()  # type: ignore[attr-defined]
+            sys.exit(exc.exit_code)  # type: ignore[attr-defined]
         raise
 
 
