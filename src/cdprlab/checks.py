@@ -54,8 +54,49 @@ def uncertainty_bound(exp) -> dict[str, float]:
     return {"x": float(worst[0]), "y": float(worst[1]), "phi": float(worst[2])}
 
 
-def paper_conditions(exp) -> dict[str, Any]:
-    """Eq. (43) against the estimated bound and eq. (48), for the fractional SMC; {} otherwise."""
+def observed_uncertainty(result) -> dict[str, float]:
+    """The lumped uncertainty Delta of eq. (31) as it was in a run, max |Delta_i| per axis.
+
+    At every recorded sample: the true plant's acceleration (true robot, J(X), dJ/dt, the
+    recorded disturbance) for the torques actually applied, minus the acceleration the
+    controller's nominal model (its J, nominal parameters, no disturbance) predicts for the
+    same torques, i.e. f_hat + b_hat v. Unlike :func:`uncertainty_bound` this includes
+    everything the run met: the internal force lambda n (which the nominal constant J cannot
+    see but the true J(X) does), the model error times the switching term, the start
+    transient, saturation. With ``record_every > 1`` only the recorded samples count.
+    """
+    from cdprlab.dynamics import forward_dynamics
+
+    exp = result.experiment
+    nominal, true = exp.robot, exp.true_robot
+    _, dyn_n = nominal.packed()
+    _, dyn_t = true.packed()
+    constant = getattr(exp.controller, "jacobian", "constant") == "constant"
+    pose = np.asarray(getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)))
+    m = nominal.cables
+    J0 = nominal.jacobian(pose)
+    zero_w, zero_jd = np.zeros(3), np.zeros((m, 3))
+    Meq, heq, h, qb, rhs = np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(m), np.empty(3)
+    acc_true, acc_hat = np.empty(3), np.empty(3)
+    worst = np.zeros(3)
+    for X, Xd, u, w in zip(result.X, result.Xdot, result.u, result.disturbance, strict=True):
+        u = np.ascontiguousarray(u)
+        forward_dynamics(Xd, u, true.jacobian(X), true.jacobian_rate(X, Xd), dyn_t, w, acc_true, Meq, heq, h, qb, rhs)
+        Jn = J0 if constant else nominal.jacobian(X)
+        Jdn = zero_jd if constant else nominal.jacobian_rate(X, Xd)
+        forward_dynamics(Xd, u, Jn, Jdn, dyn_n, zero_w, acc_hat, Meq, heq, h, qb, rhs)
+        worst = np.maximum(worst, np.abs(acc_true - acc_hat))
+    return {"x": float(worst[0]), "y": float(worst[1]), "phi": float(worst[2])}
+
+
+def paper_conditions(exp, result=None) -> dict[str, Any]:
+    """Eq. (43) and eq. (48) for the fractional SMC ({} for other controllers).
+
+    Eq. (43) is checked against Delta_max = |max |Delta_i|| two ways: estimated before the run
+    along the desired path (:func:`uncertainty_bound`) and, when ``result`` is given, as
+    observed in the run (:func:`observed_uncertainty`); ``satisfied`` is the observed verdict
+    when there is one.
+    """
     ctrl = exp.controller
     if not isinstance(ctrl, FractionalSMC):
         return {}
@@ -63,13 +104,22 @@ def paper_conditions(exp) -> dict[str, Any]:
     bound = uncertainty_bound(exp)
     delta_max = float(np.linalg.norm(list(bound.values())))
     lam_min_k = float(np.linalg.eigvalsh(K).min())
-    return {
-        "switching_gain_43": {
-            "lambda_min_K": lam_min_k,
-            "delta_max_estimate": delta_max,
-            "delta_per_axis": bound,
-            "satisfied": lam_min_k > delta_max,
-            "note": "Delta estimated along the desired path from the model mismatch and the disturbance",
-        },
-        "matignon_48": ctrl.matignon(),
+    sw: dict[str, Any] = {
+        "lambda_min_K": lam_min_k,
+        "delta_max_estimate": delta_max,
+        "delta_per_axis": bound,
+        "satisfied_estimate": lam_min_k > delta_max,
+        "satisfied": lam_min_k > delta_max,
+        "note": (
+            "Delta estimated before the run along the desired path (model mismatch and disturbance at the "
+            "desired motion; without the internal force and the switching term); Delta observed: the true "
+            "plant's acceleration minus the nominal model's prediction for the applied torques, at every "
+            "recorded sample of the run"
+        ),
     }
+    if result is not None and result.t.size:
+        seen = observed_uncertainty(result)
+        sw["delta_per_axis_observed"] = seen
+        sw["delta_max_observed"] = float(np.linalg.norm(list(seen.values())))
+        sw["satisfied"] = lam_min_k > sw["delta_max_observed"]
+    return {"switching_gain_43": sw, "matignon_48": ctrl.matignon()}

@@ -71,15 +71,18 @@ def print_summary(result, out: Path | None) -> None:
     console.print(table)
     from cdprlab.checks import paper_conditions
 
-    cond = paper_conditions(result.experiment)
+    cond = paper_conditions(result.experiment, result)
     if cond:
         sw, mat = cond["switching_gain_43"], cond["matignon_48"]
         ok43 = "satisfied" if sw["satisfied"] else "NOT satisfied"
         ok48 = "satisfied" if mat["satisfied"] else "NOT satisfied"
+        seen = sw.get("delta_max_observed")
+        seen_text = f"observed in the run {seen:.3g}, " if seen is not None else ""
         console.print(
-            f"eq. (43): lambda_min(K) = {sw['lambda_min_K']:.3g} vs estimated Delta_max = "
-            f"{sw['delta_max_estimate']:.3g} -> {ok43};  eq. (48): min |arg eig(-Lambda)| = "
-            f"{mat['min_abs_arg']:.3g} > alpha pi/2 = {mat['bound']:.3g} -> {ok48}"
+            f"eq. (43): lambda_min(K) = {sw['lambda_min_K']:.3g} vs Delta_max {seen_text}estimated before "
+            f"the run {sw['delta_max_estimate']:.3g} -> {ok43};  eq. (48): min |arg eig(-Lambda)| = "
+            f"{mat['min_abs_arg']:.3g} > alpha pi/2 = {mat['bound']:.3g} -> {ok48}",
+            markup=False,
         )
     if out is not None:
         console.print(f"results written to [bold]{out}[/bold]")

@@ -86,7 +86,7 @@ def summary(result) -> dict[str, Any]:
         "wall_time_s": result.wall_time,
         "counters": result.counters,
         "metrics": result.metrics(),
-        "conditions": paper_conditions(result.experiment),
+        "conditions": paper_conditions(result.experiment, result),
     }
 
 

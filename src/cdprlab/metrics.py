@@ -16,6 +16,10 @@ METRICS = {
     "rmse_x": "RMS of e_x (m)",
     "rmse_y": "RMS of e_y (m)",
     "rmse_phi": "RMS of e_phi (rad)",
+    "rmse_tracking": (
+        "RMS of the position error after the transient (t >= 2 s, or the second half of a shorter run; m), over "
+        "the recorded samples"
+    ),
     "max_error": "largest position error (m); includes the initial offset",
     "max_error_tracking": "largest position error after the transient (t >= 2 s, or the second half of a shorter run)",
     "iae": "sum |rho| h (m s)",
@@ -71,13 +75,15 @@ def compute_metrics(
     duration = n / result.experiment.simulation.control_rate
     rho = np.hypot(*(result.Xd[:, :2] - result.X[:, :2]).T) if result.t.size else np.zeros(0)
     dt_rec = result.experiment.simulation.dt * result.experiment.simulation.record_every
+    late = result.t >= min(transient, 0.5 * duration)
     return {
         "rmse": float(np.sqrt(acc["ise"] / duration)),
         "rmse_x": float(np.sqrt(acc["sum_ex2"] / n)),
         "rmse_y": float(np.sqrt(acc["sum_ey2"] / n)),
         "rmse_phi": float(np.sqrt(acc["sum_ephi2"] / n)),
         "max_error": acc["max_error"],
-        "max_error_tracking": float(rho[result.t >= min(transient, 0.5 * duration)].max(initial=0.0)),
+        "max_error_tracking": float(rho[late].max(initial=0.0)),
+        "rmse_tracking": float(np.sqrt(np.mean(rho[late] ** 2))) if late.any() else float("nan"),
         "iae": acc["iae"],
         "ise": acc["ise"],
         "itae": acc["itae"],

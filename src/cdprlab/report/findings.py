@@ -15,6 +15,7 @@ TIE = 0.01  # two values whose relative difference is below 1 % are called "abou
 # metric -> (name, scale, unit) for the text; all of these are "lower is better"
 LOWER_IS_BETTER: dict[str, tuple[str, float, str]] = {
     "rmse": ("RMSE of the position error", 1e3, "mm"),
+    "rmse_tracking": ("RMSE of the position error after t = 2 s", 1e3, "mm"),
     "max_error": ("largest position error", 1e3, "mm"),
     "max_error_tracking": ("largest position error after t = 2 s", 1e3, "mm"),
     "iae": ("IAE", 1e3, "mm s"),
@@ -151,21 +152,35 @@ def paper_claim(m1: Mapping[str, float], m2: Mapping[str, float], name1: str, na
     v = verdict(float(m1["rmse"]), float(m2["rmse"]))
     r = relative(float(m1["rmse"]), float(m2["rmse"]))
     head = "The paper reports that with 0 < α < 1 the tracking surpasses the integer-order controller (α = 1). "
+    tail = ""
+    if "rmse_tracking" in m1 and "rmse_tracking" in m2:
+        a, b = float(m1["rmse_tracking"]), float(m2["rmse_tracking"])
+        vt, rt = verdict(a, b), relative(a, b)
+        tail = (
+            f" The RMSE over the whole run includes the start (the initial offset); after t = 2 s "
+            f"(the steady tracking) {name2} has "
+            + (
+                f"a {abs(rt) * 100:.1f} % {vt} RMSE than {name1} ({fmt('rmse', b)} against {fmt('rmse', a)})"
+                if vt in ("lower", "higher")
+                else f"about the same RMSE as {name1} ({fmt('rmse', b)} against {fmt('rmse', a)})"
+            )
+            + (": the same direction." if vt == v else ": not the same direction.")
+        )
     if v == "lower":
         return Finding(
             head + f"Here, with disturbance, {name2} has a {abs(r) * 100:.1f} % lower RMSE than {name1}: "
-            "the direction of the claim is reproduced.",
+            "the direction of the claim is reproduced." + tail,
             "better",
         )
     if v == "higher":
         return Finding(
             head + f"Here, with disturbance, {name2} has a {abs(r) * 100:.1f} % higher RMSE than {name1}: "
-            "the claim is not reproduced.",
+            "the claim is not reproduced." + tail,
             "not-better",
         )
     return Finding(
         head + f"Here, with disturbance, the RMSE of {name2} and {name1} differ by less than {TIE * 100:g} %: "
-        "no difference to report.",
+        "no difference to report." + tail,
         "not-better",
     )
 
@@ -177,16 +192,31 @@ def condition_findings(conditions: Mapping[str, Mapping[str, Any]]) -> list[Find
         if not cond:
             continue
         sw = cond["switching_gain_43"]
-        word = "holds" if sw["satisfied"] else "does not hold"
-        rel = ">" if sw["lambda_min_K"] > sw["delta_max_estimate"] else "≤"
-        out.append(
-            Finding(
-                f"{label}: eq. (43) {word}: λ_min(K) = {sw['lambda_min_K']:.3g} {rel} "
-                f"Δ_max ≈ {sw['delta_max_estimate']:.3g} "
-                "(the bound estimated along the desired path).",
-                "neutral" if sw["satisfied"] else "warning",
+        lam = sw["lambda_min_K"]
+        est = sw["delta_max_estimate"]
+        rel_est = ">" if lam > est else "≤"
+        if "delta_max_observed" in sw:
+            seen = sw["delta_max_observed"]
+            per = ", ".join(f"{k} {v:.3g}" for k, v in sw["delta_per_axis_observed"].items())
+            word = "holds" if sw["satisfied"] else "does not hold"
+            text = (
+                f"{label}: eq. (43) {word} with the uncertainty observed in the run: λ_min(K) = {lam:.3g} "
+                f"{'>' if lam > seen else '≤'} Δ_max = {seen:.3g} (per axis: {per}; the true plant's "
+                f"acceleration minus the nominal model's prediction for the applied torques). The estimate "
+                f"made before the run along the desired path gives λ_min(K) {rel_est} Δ_max ≈ {est:.3g} ("
+                + ("the same verdict" if sw["satisfied_estimate"] == sw["satisfied"] else "the other verdict")
+                + "); it leaves out the internal force, which the controller's constant J cannot see, and the "
+                "model error times the switching term."
             )
-        )
+            if not sw["satisfied"]:
+                text += " The condition is sufficient, not necessary: the run tracks nonetheless (see the RMSE)."
+        else:
+            word = "holds" if sw["satisfied"] else "does not hold"
+            text = (
+                f"{label}: eq. (43) {word}: λ_min(K) = {lam:.3g} {rel_est} Δ_max ≈ {est:.3g} "
+                "(the bound estimated along the desired path)."
+            )
+        out.append(Finding(text, "neutral" if sw["satisfied"] else "warning"))
         mt = cond["matignon_48"]
         word = "holds" if mt["satisfied"] else "does not hold"
         out.append(
@@ -267,9 +297,11 @@ def gain_sweep_findings(sweep) -> list[Finding]:
             b = float(np.nanmedian(rmse[:, :, high_cols]))
             out.append(
                 Finding(
-                    f"Gain sweep: where λ_min(K) ≤ Δ_max ≈ {sweep.eq43_bound:.3g} (eq. 43 violated; K/K0 ≤ "
+                    f"Gain sweep: where λ_min(K) ≤ Δ_max ≈ {sweep.eq43_bound:.3g}, the bound estimated before "
+                    f"the run (eq. 43 violated by that estimate; K/K0 ≤ "
                     f"{max(sweep.k_factors[j] for j in low_cols):g}) the median RMSE is {fmt('rmse', a)}, "
-                    f"against {fmt('rmse', b)} where eq. (43) holds: the {'larger' if a > b else 'smaller'} errors "
+                    f"against {fmt('rmse', b)} where the estimate satisfies eq. (43): the "
+                    f"{'larger' if a > b else 'smaller'} errors "
                     f"are on the side that the condition {'predicts' if a > b else 'does not predict'}."
                 )
             )

@@ -42,6 +42,7 @@ QUICK_ANIMATION = {"fps": 10.0, "duration": 1.0}
 
 TABLE_METRICS: tuple[tuple[str, str, float], ...] = (
     ("rmse", "RMSE (mm)", 1e3),
+    ("rmse_tracking", "RMSE, t >= 2 s (mm)", 1e3),
     ("rmse_phi", "RMSE φ (mrad)", 1e3),
     ("max_error", "max error (mm)", 1e3),
     ("max_error_tracking", "max error, t >= 2 s (mm)", 1e3),
@@ -161,7 +162,8 @@ def reproduce(
                 rep.runs[run.key] = run
                 result.write(tmp / "runs" / run.key)
                 progress.advance(t_main)
-            rep.conditions[case] = paper_conditions(rep.run(key, "disturbed").result.experiment)
+            disturbed = rep.run(key, "disturbed").result
+            rep.conditions[case] = paper_conditions(disturbed.experiment, disturbed)
 
         presets = [p for _k, p, _c in CASES]
         progress.start_task(t_gain)
@@ -515,13 +517,24 @@ def _conditions_table(rep: Reproduction) -> str:
             continue
         sw, mt = cond["switching_gain_43"], cond["matignon_48"]
         per = ", ".join(f"{k} {v:.3g}" for k, v in sw["delta_per_axis"].items())
+        if "delta_max_observed" in sw:
+            seen = ", ".join(f"{k} {v:.3g}" for k, v in sw["delta_per_axis_observed"].items())
+            rows.append(
+                [
+                    case,
+                    "(43) λ_min(K) > Δ_max, Δ observed in the run",
+                    f"λ_min(K) = {sw['lambda_min_K']:.4g}",
+                    f"Δ_max = {sw['delta_max_observed']:.4g} (per axis: {seen})",
+                    "yes" if sw["satisfied"] else "no",
+                ]
+            )
         rows.append(
             [
                 case,
-                "(43) λ_min(K) > Δ_max + η",
+                "(43) λ_min(K) > Δ_max, Δ estimated before the run",
                 f"λ_min(K) = {sw['lambda_min_K']:.4g}",
                 f"Δ_max ≈ {sw['delta_max_estimate']:.4g} (per axis: {per})",
-                "yes" if sw["satisfied"] else "no",
+                "yes" if sw["satisfied_estimate"] else "no",
             ]
         )
         rows.append(
