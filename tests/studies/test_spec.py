@@ -145,3 +145,33 @@ def test_cli_bad_inputs_exit_2(tmp_path, data):
     assert "cannot reach the Dask scheduler" in proc.stderr
     proc = cli("tune", str(data / "small-mc.toml"), "--out", str(tmp_path / "o3"), "--workers", "0")
     assert proc.returncode == 2 and "cdprlab montecarlo" in proc.stderr
+
+
+def test_gains_and_seeds_in_studies(tmp_path):
+    err = refused(tmp_path, '[distributions]\n"controller.K" = { dist = "normal", mean = 4.0, std = 3.0 }\n')
+    assert err.key == "distributions.controller.K" and "must be positive" in err.problem
+    err = refused(tmp_path, '[distributions]\n"controller.Lambda" = { dist = "uniform", low = -1.0, high = 5.0 }\n')
+    assert "controller.Lambda" in err.key
+    # a run's seed comes from the study's seed: setting it per run would be silently overwritten
+    for table in ('[grid]\n"simulation.seed" = [1, 2]\n', '[[controllers]]\nname = "a"\n"simulation.seed" = 3\n'):
+        err = refused(tmp_path, table)
+        assert err.key.endswith("simulation.seed") and "top-level seed" in err.problem, err
+
+
+def test_a_folder_left_by_a_kill_at_creation_is_reused(tmp_path):
+    """A kill between making the folder and writing its marker leaves only an empty chunks/."""
+    from cdprlab.studies.store import ChunkStore
+
+    study = load_study(
+        write(tmp_path, '[distributions]\n"uncertainty.mass_scale" = { dist = "uniform", low = 0.9, high = 1.1 }\n')
+    )
+    out = tmp_path / "out"
+    (out / "chunks").mkdir(parents=True)
+    (out / ".study.json.tmp-123").write_text("{")
+    store = ChunkStore.open(out, study)
+    assert (out / "study.json").is_file() and store.done() == set()
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="holds no study"):
+        ChunkStore.open(other, study)

@@ -7,9 +7,11 @@ builds one for the CLI. Dask's ``Client.get_executor()`` is such an executor.
 from __future__ import annotations
 
 import contextlib
+import threading
 from collections.abc import Iterator
 from concurrent.futures import Executor
 from pathlib import Path
+from typing import Any
 
 from cdprlab.batch import SerialExecutor
 from cdprlab.errors import CdprlabError, ConfigError
@@ -38,13 +40,35 @@ def open_executor(
         if scheduler_file is not None and not Path(scheduler_file).is_file():
             raise ConfigError(str(scheduler_file), "", "scheduler file not found")
         target = scheduler or str(scheduler_file)
-        try:
-            if scheduler:
-                client = Client(scheduler, timeout=timeout)
-            else:
-                client = Client(scheduler_file=str(scheduler_file), timeout=timeout)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise CdprlabError(f"cannot reach the Dask scheduler at {target}: {exc}") from None
+        # Connect in a daemon thread with an overall deadline: a service that is not a Dask
+        # scheduler can accept the connection and never answer (Client's timeout does not cover
+        # that), or answer with bytes the protocol cannot parse (any exception type).
+        box: dict[str, Any] = {}
+
+        def connect() -> None:
+            try:
+                if scheduler:
+                    box["client"] = Client(scheduler, timeout=timeout)
+                else:
+                    box["client"] = Client(scheduler_file=str(scheduler_file), timeout=timeout)
+            except BaseException as exc:  # noqa: BLE001 - reported below as one line
+                box["error"] = exc
+
+        thread = threading.Thread(target=connect, name="dask-connect", daemon=True)
+        thread.start()
+        deadline = float(timeout) + 10.0
+        thread.join(deadline)
+        if thread.is_alive():
+            raise CdprlabError(
+                f"cannot reach the Dask scheduler at {target}: no answer within {deadline:g} s "
+                "(is it a Dask scheduler?)"
+            )
+        if "error" in box:
+            exc = box["error"]
+            raise CdprlabError(
+                f"cannot reach the Dask scheduler at {target}: {type(exc).__name__}: {exc}".rstrip(": ")
+            ) from None
+        client = box["client"]
         try:
             n = len(client.scheduler_info().get("workers", {}))
             yield client.get_executor(), f"Dask cluster at {client.scheduler.address} ({n} workers)"

@@ -53,7 +53,7 @@ TOP_KEYS = {
 }
 DIST_KEYS = {"dist", "low", "high", "mean", "std", "shape"}
 # rules the library checks in code rather than in field metadata
-EXTRA_RULES = {"controller.alpha": "unit"}
+EXTRA_RULES = {"controller.alpha": "unit", "controller.Lambda": "positive", "controller.K": "positive"}
 RULE_TEXT = {
     "positive": "must be positive",
     "nonnegative": "must be non-negative",
@@ -407,6 +407,18 @@ def study_from_mapping(data: dict[str, Any], source: str, base_dir: Path, defaul
         for key in c.overrides:
             if seen.get(key) in ("grid", "distributions"):
                 raise ConfigError(source, f"controllers.{key}", f"also varies in [{seen[key]}]")
+    # each run's simulation.seed is drawn from the study's seed (SeedSequence.spawn): it cannot be set per run
+    for where, keys in (
+        *places,
+        ("set", list(fixed)),
+        *((f"controllers[{c.name!r}]", list(c.overrides)) for c in controllers),
+    ):
+        if "simulation.seed" in keys:
+            raise ConfigError(
+                source,
+                f"{where}.simulation.seed",
+                "each run's seed comes from the study's top-level seed; set `seed = ...` there",
+            )
 
     exp = _build(base, fixed, {}, source, "set")
     duration_steps = exp.simulation.n_steps

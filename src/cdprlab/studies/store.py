@@ -62,17 +62,16 @@ class ChunkStore:
             if fresh:
                 for name in ("chunks", "report"):
                     shutil.rmtree(folder / name, ignore_errors=True)
-        elif folder.exists() and any(folder.iterdir()):
-            # never clear a folder we did not make, --fresh or not
+        elif folder.exists() and any(not _left_by_a_kill(p) for p in folder.iterdir()):
+            # never clear a folder we did not make, --fresh or not (an empty chunks/ alone is
+            # what a kill between the two lines below leaves: that folder is ours and empty)
             raise ConfigError(
                 study.source,
                 "",
                 f"the output folder {folder} is not empty and holds no study; choose another --out",
             )
         store = cls(folder)
-        store.chunks.mkdir(parents=True, exist_ok=True)
-        for tmp in store.chunks.glob(".tmp-*"):
-            tmp.unlink(missing_ok=True)
+        folder.mkdir(parents=True, exist_ok=True)
         if not marker.is_file() or fresh:
             info = {
                 "fingerprint": fingerprint,
@@ -87,6 +86,9 @@ class ChunkStore:
             except OSError:
                 text = ""
             write_atomic(folder / "study.toml", text)
+        store.chunks.mkdir(exist_ok=True)  # after the marker: a folder with chunks/ always says whose it is
+        for tmp in store.chunks.glob(".tmp-*"):
+            tmp.unlink(missing_ok=True)
         return store
 
     def path(self, name: str) -> Path:
@@ -115,6 +117,13 @@ class ChunkStore:
         if not tables:
             return pa.table({})
         return pa.concat_tables(tables, promote_options="permissive")
+
+
+def _left_by_a_kill(p: Path) -> bool:
+    """What a study killed while creating its folder can leave: an empty chunks/, a marker's temporary file."""
+    if p.name == "chunks" and p.is_dir():
+        return not any(p.iterdir())
+    return p.name.startswith((".study.json.tmp-", ".study.toml.tmp-"))
 
 
 def write_atomic(path: Path, text: str) -> None:
