@@ -246,13 +246,57 @@ def cli_run(quick: bool) -> list[Row]:
     if not exe.exists():
         return [row("compile", "cdprlab run (CLI not installed next to python)", float("nan"), "s")]
     times = []
+    to_loop = []
     with tempfile.TemporaryDirectory(prefix="cdprlab-bench-run-") as tmp:
         for i in range(1 + (1 if quick else 3)):
             start = time.perf_counter()
             subprocess.run([str(exe), "run", "paper-case2", "--out", f"{tmp}/r{i}"], capture_output=True, check=True)
             if i > 0:
                 times.append(time.perf_counter() - start)
-    return [row("compile", "cdprlab run paper-case2 --out DIR, whole process (second run)", _median(times), "s")]
+        # the same command with the compiled loop wrapped so that it prints the wall-clock time
+        # at which it starts: process launch -> loop start (the issue's "starts its loop" target)
+        for i in range(1 if quick else 3):
+            launched = time.time()
+            done = subprocess.run(
+                [sys.executable, "-c", _CLI_PROBE, "run", "paper-case2", "--out", f"{tmp}/p{i}"],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            stamp = next(line for line in done.stderr.splitlines() if line.startswith("LOOP_START "))
+            to_loop.append(float(stamp.split()[1]) - launched)
+    return [
+        row("compile", "cdprlab run paper-case2 --out DIR, whole process (second run)", _median(times), "s"),
+        row(
+            "compile",
+            "cdprlab run paper-case2: process launch until the loop starts (second run)",
+            _median(to_loop),
+            "s",
+            "< 1",
+            _median(to_loop) < 1.0,
+        ),
+    ]
+
+
+# `cdprlab run ...` (cdprlab.cli.main) with simulation.closed_loop wrapped to print when it starts
+_CLI_PROBE = """
+import sys, time
+import cdprlab.simulation as S
+
+class _Probe:
+    def __init__(self, dispatcher):
+        self._d = dispatcher
+    def __getattr__(self, name):
+        return getattr(self._d, name)
+    def __call__(self, *args):
+        print("LOOP_START", time.time(), file=sys.stderr, flush=True)
+        return self._d(*args)
+
+S.closed_loop = _Probe(S.closed_loop)
+from cdprlab.cli import main
+sys.argv = ["cdprlab", *sys.argv[1:]]
+main()
+"""
 
 
 def batch(quick: bool) -> list[Row]:

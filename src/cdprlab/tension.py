@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from scipy.optimize import linprog, minimize
 
 from cdprlab.errors import InfeasibleTensions
 
@@ -209,6 +208,8 @@ def wrench_closure(W: np.ndarray) -> bool:
     b_eq = np.zeros(W.shape[0] + 1)
     b_eq[-1] = 1.0
     A_ub = np.hstack([-np.eye(m), np.ones((m, 1))])
+    from scipy.optimize import linprog  # imported when needed (~0.1 s)
+
     res = linprog(
         c,
         A_ub=A_ub,
@@ -249,6 +250,8 @@ def distribute_tensions(W: np.ndarray, wrench, t_min: float, t_max: float) -> np
             )
         lam, _ = choose_lambda(tau_p, n, float(t_min), float(t_max), 0, 0, 0.0)
         return tau_p + lam * n
+    from scipy.optimize import linprog, minimize  # imported when needed (~0.1 s)
+
     res = linprog(np.zeros(m), A_eq=W, b_eq=w, bounds=[(t_min, t_max)] * m, method="highs")
     if res.status != 0:
         raise InfeasibleTensions(
