@@ -32,8 +32,8 @@ def test_equivalent_model_equals_the_coupled_platform_and_drive_equations(seed):
     w = rng.normal(size=3)
     acc, tau, _, _ = equivalent(ROBOT, X, Xdot, u, w)
     acc_ref, tau_ref = coupled_solve(ROBOT, X, Xdot, u, w)
-    np.testing.assert_allclose(acc, acc_ref, rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(tau, tau_ref, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(acc, acc_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(tau, tau_ref, rtol=1e-12, atol=1e-12)
 
 
 def test_equivalent_mass_matrix_is_eq_15():

@@ -100,4 +100,4 @@ def test_fused_plant_kernel_is_bitwise_the_modular_one(friction, name):
         np.testing.assert_array_equal(Jd1, Jd2)
         assert det1 == det2
         acc, _ = oracle_loop.plant(robot, y[:3], y[3:], u, w)
-        np.testing.assert_allclose(dy2[3:], acc, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(dy2[3:], acc, rtol=1e-12, atol=1e-12)

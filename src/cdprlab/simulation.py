@@ -79,7 +79,9 @@ STATUS_NAMES = {
 DIVERGENCE_REASONS = {
     1: "non-finite state",
     2: "platform left the frame",
-    3: "singular model (det M_eq <= 0)",
+    # M_eq = r M + (I_m / r) J^T J is positive definite for any J, so in practice this catches a
+    # NaN in the model; a rank-deficient J(X) is not detected here (the frame check is the guard)
+    3: "non-finite or singular M_eq (det M_eq not > 0)",
 }
 # metric accumulators (true error, at every control sample)
 A_ISE, A_IAE, A_ITAE, A_EFFORT, A_TV, A_MAXERR, A_TMIN, A_TMAX, A_SX, A_SY, A_SPHI, A_N = range(12)
