@@ -223,3 +223,13 @@ def test_output_folder_that_cannot_be_made(tmp_path, capsys, monkeypatch):
         code, err = run_cli(["run", "paper-case2", "--out", str(out)], capsys, monkeypatch)
         assert code == 2 and str(out) in err and words in err, err
         assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_set_paths_are_relative_to_the_working_directory(tmp_path, monkeypatch):
+    """--set robot.base=FILE names a file here, not beside the (preset) experiment file."""
+    from cdprlab.experiment import load_experiment
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "heavy.toml").write_text(PAPER_ROBOT.replace("mass = 3.0", "mass = 3.5"))
+    exp = load_experiment("paper-case2", {"robot.base": "heavy.toml"})
+    assert exp.robot.mass == 3.5 and exp.robot_base == str(tmp_path / "heavy.toml")

@@ -299,8 +299,26 @@ def load_experiment(name_or_path: str | Path, overrides: dict[str, Any] | None =
     source = str(path)
     data = config.read_toml(path)
     data.setdefault("name", path.stem)
-    data = apply_overrides(data, overrides, source)
+    data = apply_overrides(data, _paths_from_here(overrides), source)
     return experiment_from_mapping(data, source, path.parent)
+
+
+# override keys that name files; the file's own relative paths are relative to the file
+_PATH_KEYS = ("robot.base", "trajectory.file", "disturbance.file")
+
+
+def _paths_from_here(overrides: dict[str, Any] | None) -> dict[str, Any] | None:
+    """Relative file paths given as overrides (``--set robot.base=my.toml``) are relative to the
+    working directory, not to the experiment file's folder: made absolute here."""
+    if not overrides:
+        return overrides
+    out = dict(overrides)
+    for key in _PATH_KEYS:
+        value = out.get(key)
+        if isinstance(value, str) and value and (value.endswith((".toml", ".csv")) or "/" in value):
+            if not Path(value).is_absolute():
+                out[key] = str(Path(value).resolve())
+    return out
 
 
 def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | None) -> Experiment:
