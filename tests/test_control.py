@@ -157,3 +157,17 @@ def test_loop_accumulators_equal_metrics_from_the_full_series():
     assert len(dec.t) == 301
     for key in ("rmse", "ise", "itae", "chattering", "tension_min"):
         assert md[key] == pytest.approx(m[key], rel=1e-12)
+
+
+def test_per_axis_maxima_and_an_unresolvable_cutoff():
+    res = simulate(load_experiment("paper-case2", {"simulation.duration": 1.0}))
+    m = res.metrics()
+    e = res.Xd - res.X
+    for i, axis in enumerate(("x", "y", "phi")):
+        assert m[f"max_error_{axis}"] == np.abs(e[:, i]).max()
+    # the norm of the per-axis maxima bounds the largest position error from above
+    assert m["max_error"] <= np.hypot(m["max_error_x"], m["max_error_y"]) + 1e-15
+    # recording every 40th sample of 1 kHz: Nyquist 12.5 Hz < the 15 Hz cut-off -> undefined, not 0
+    coarse = simulate(load_experiment("paper-case2", {"simulation.duration": 1.0, "simulation.record_every": 40}))
+    assert np.isnan(coarse.metrics()["hf_share"])
+    assert 0.0 < m["hf_share"] < 1.0

@@ -21,6 +21,9 @@ METRICS = {
         "the recorded samples"
     ),
     "max_error": "largest position error (m); includes the initial offset",
+    "max_error_x": "largest |e_x| over the recorded samples (m)",
+    "max_error_y": "largest |e_y| over the recorded samples (m)",
+    "max_error_phi": "largest |e_phi| over the recorded samples (rad)",
     "max_error_tracking": "largest position error after the transient (t >= 2 s, or the second half of a shorter run)",
     "iae": "sum |rho| h (m s)",
     "ise": "sum rho^2 h (m^2 s)",
@@ -28,7 +31,10 @@ METRICS = {
     "settling_time": "first t after which rho stays below the threshold (s)",
     "effort": "control effort sum |u|^2 h (N^2 m^2 s)",
     "chattering": "total variation of u, sum |u_k+1 - u_k|_1 (N m)",
-    "hf_share": "share of the power of u - mean(u) above the cut-off",
+    "hf_share": (
+        "share of the power of u - mean(u) above the cut-off (NaN if the cut-off is not below the recorded "
+        "series' Nyquist frequency)"
+    ),
     "tension_min": (
         "lowest cable tension of eq. (13) (N); below t_min the cable is slack and the rigid-cable model no longer "
         "holds (a negative value is what the rigid model computes; such samples count as slack)"
@@ -53,7 +59,7 @@ def settling_time(t: np.ndarray, rho: np.ndarray, threshold: float) -> float:
 
 def hf_share(u: np.ndarray, dt: float, cutoff: float) -> float:
     """Power of u - mean(u) above ``cutoff`` Hz over its total power (summed over drives)."""
-    if u.shape[0] < 4:
+    if u.shape[0] < 4 or cutoff >= 0.5 / dt:  # too short, or no frequency above the cut-off is resolved
         return float("nan")
     x = u - u.mean(axis=0)
     coef = np.fft.rfft(x, axis=0)
@@ -76,12 +82,16 @@ def compute_metrics(
     rho = np.hypot(*(result.Xd[:, :2] - result.X[:, :2]).T) if result.t.size else np.zeros(0)
     dt_rec = result.experiment.simulation.dt * result.experiment.simulation.record_every
     late = result.t >= min(transient, 0.5 * duration)
+    abs_err = np.abs(result.Xd - result.X).max(axis=0, initial=0.0) if result.t.size else np.full(3, np.nan)
     return {
         "rmse": float(np.sqrt(acc["ise"] / duration)),
         "rmse_x": float(np.sqrt(acc["sum_ex2"] / n)),
         "rmse_y": float(np.sqrt(acc["sum_ey2"] / n)),
         "rmse_phi": float(np.sqrt(acc["sum_ephi2"] / n)),
         "max_error": acc["max_error"],
+        "max_error_x": float(abs_err[0]),
+        "max_error_y": float(abs_err[1]),
+        "max_error_phi": float(abs_err[2]),
         "max_error_tracking": float(rho[late].max(initial=0.0)),
         "rmse_tracking": float(np.sqrt(np.mean(rho[late] ** 2))) if late.any() else float("nan"),
         "iae": acc["iae"],
