@@ -9,6 +9,17 @@ import numpy as np
 from cdprlab.control import FractionalSMC, parse_gain
 
 
+def _controller_jacobians(exp):
+    """(X, Xdot) -> (J, dJ/dt) of the controller's nominal model: the paper's constant J at the
+    nominal pose with dJ/dt = 0, or the full J(X) (``controller.jacobian``)."""
+    nominal = exp.robot
+    if getattr(exp.controller, "jacobian", "constant") != "constant":
+        return lambda X, Xd: (nominal.jacobian(X), nominal.jacobian_rate(X, Xd))
+    J0 = nominal.jacobian(np.asarray(getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)), float))
+    Jd0 = np.zeros_like(J0)
+    return lambda X, Xd: (J0, Jd0)
+
+
 def uncertainty_bound(exp) -> dict[str, float]:
     """A bound of the lumped uncertainty Delta of eq. (31) estimated from the experiment's settings.
 
@@ -26,10 +37,9 @@ def uncertainty_bound(exp) -> dict[str, float]:
     ref = sample_path(exp.trajectory, times)
     wd = sample_disturbance(exp.disturbance, times, sim.seed)
     nominal, true = exp.robot, exp.true_robot
-    geom_n, dyn_n = nominal.packed()
-    geom_t, dyn_t = true.packed()
-    constant = getattr(exp.controller, "jacobian", "constant") == "constant"
-    pose = np.asarray(getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)))
+    _, dyn_n = nominal.packed()
+    _, dyn_t = true.packed()
+    model_jacobians = _controller_jacobians(exp)
     worst = np.zeros(3)
     m = nominal.cables
     Meq, heq, h, qb, rhs, acc = (
@@ -42,8 +52,7 @@ def uncertainty_bound(exp) -> dict[str, float]:
     )
     for row, w in zip(ref, wd, strict=True):
         X, Xd, Xdd = row[:3], row[3:6], row[6:9]
-        Jn = nominal.jacobian(pose if constant else X)
-        Jdn = np.zeros((m, 3)) if constant else nominal.jacobian_rate(X, Xd)
+        Jn, Jdn = model_jacobians(X, Xd)
         equivalent_model(Xd, Jn, Jdn, dyn_n, np.zeros(3), Meq, heq, h, qb)
         v = Meq @ Xdd + heq
         u = Jn @ np.linalg.solve(Jn.T @ Jn, v)  # (J^T)^+ v; the internal force does not change J^T u
@@ -71,19 +80,16 @@ def observed_uncertainty(result) -> dict[str, float]:
     nominal, true = exp.robot, exp.true_robot
     _, dyn_n = nominal.packed()
     _, dyn_t = true.packed()
-    constant = getattr(exp.controller, "jacobian", "constant") == "constant"
-    pose = np.asarray(getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)))
+    model_jacobians = _controller_jacobians(exp)
     m = nominal.cables
-    J0 = nominal.jacobian(pose)
-    zero_w, zero_jd = np.zeros(3), np.zeros((m, 3))
+    zero_w = np.zeros(3)
     Meq, heq, h, qb, rhs = np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(m), np.empty(3)
     acc_true, acc_hat = np.empty(3), np.empty(3)
     worst = np.zeros(3)
     for X, Xd, u, w in zip(result.X, result.Xdot, result.u, result.disturbance, strict=True):
         u = np.ascontiguousarray(u)
         forward_dynamics(Xd, u, true.jacobian(X), true.jacobian_rate(X, Xd), dyn_t, w, acc_true, Meq, heq, h, qb, rhs)
-        Jn = J0 if constant else nominal.jacobian(X)
-        Jdn = zero_jd if constant else nominal.jacobian_rate(X, Xd)
+        Jn, Jdn = model_jacobians(X, Xd)
         forward_dynamics(Xd, u, Jn, Jdn, dyn_n, zero_w, acc_hat, Meq, heq, h, qb, rhs)
         worst = np.maximum(worst, np.abs(acc_true - acc_hat))
     return {"x": float(worst[0]), "y": float(worst[1]), "phi": float(worst[2])}
