@@ -101,8 +101,11 @@ def paper_conditions(exp, result=None) -> dict[str, Any]:
     Eq. (43) is checked against Delta_max = |max |Delta_i|| two ways: estimated before the run
     along the desired path (:func:`uncertainty_bound`) and, when ``result`` is given, as
     observed in the run (:func:`observed_uncertainty`); ``satisfied`` is the observed verdict
-    when there is one.
+    when there is one. With a result the answer is kept in ``result.info`` (writing a run and
+    printing its summary both ask for it).
     """
+    if result is not None and "paper_conditions" in result.info:
+        return result.info["paper_conditions"]
     ctrl = exp.controller
     if not isinstance(ctrl, FractionalSMC):
         return {}
@@ -128,4 +131,7 @@ def paper_conditions(exp, result=None) -> dict[str, Any]:
         sw["delta_per_axis_observed"] = seen
         sw["delta_max_observed"] = float(np.linalg.norm(list(seen.values())))
         sw["satisfied"] = lam_min_k > sw["delta_max_observed"]
-    return {"switching_gain_43": sw, "matignon_48": ctrl.matignon()}
+    conditions = {"switching_gain_43": sw, "matignon_48": ctrl.matignon()}
+    if result is not None:
+        result.info["paper_conditions"] = conditions
+    return conditions
