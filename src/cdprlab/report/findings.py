@@ -195,10 +195,10 @@ def condition_findings(conditions: Mapping[str, Mapping[str, Any]]) -> list[Find
         lam = sw["lambda_min_K"]
         est = sw["delta_max_estimate"]
         rel_est = ">" if lam > est else "≤"
+        word = "holds" if sw["satisfied"] else "does not hold"
         if "delta_max_observed" in sw:
             seen = sw["delta_max_observed"]
             per = ", ".join(f"{k} {v:.3g}" for k, v in sw["delta_per_axis_observed"].items())
-            word = "holds" if sw["satisfied"] else "does not hold"
             text = (
                 f"{label}: eq. (43) {word} with the uncertainty observed in the run: λ_min(K) = {lam:.3g} "
                 f"{'>' if lam > seen else '≤'} Δ_max = {seen:.3g} (per axis: {per}; the true plant's "
@@ -211,7 +211,6 @@ def condition_findings(conditions: Mapping[str, Mapping[str, Any]]) -> list[Find
             if not sw["satisfied"]:
                 text += " The condition is sufficient, not necessary: the run tracks nonetheless (see the RMSE)."
         else:
-            word = "holds" if sw["satisfied"] else "does not hold"
             text = (
                 f"{label}: eq. (43) {word}: λ_min(K) = {lam:.3g} {rel_est} Δ_max ≈ {est:.3g} "
                 "(the bound estimated along the desired path)."

@@ -63,8 +63,9 @@ class ChunkStore:
                 for name in ("chunks", "report"):
                     shutil.rmtree(folder / name, ignore_errors=True)
         elif folder.exists() and any(not _left_by_a_kill(p) for p in folder.iterdir()):
-            # never clear a folder we did not make, --fresh or not (an empty chunks/ alone is
-            # what a kill between the two lines below leaves: that folder is ours and empty)
+            # never clear a folder we did not make, --fresh or not; what a kill while a study was
+            # creating its folder leaves (an empty chunks/ from before the marker was written
+            # first, a marker's temporary file) is ours and empty
             raise ConfigError(
                 study.source,
                 "",
