@@ -22,9 +22,13 @@ with it (only the Experiment's input values are read):
 * RK4 with ``plant_substeps`` steps per control period, zero-order hold of the applied u,
   the disturbance evaluated at the RK4 stage times.
 
-Only what the reference tests use is implemented (circle and point paths; sinusoid and step
-disturbances; fosmc, hold, computed-torque and pid controllers; no measurement noise);
-anything else raises NotImplementedError rather than guess.
+* for more than 4 cables, the least-norm tensions by a semismooth Newton method on the dual
+  (the library uses Goldfarb and Idnani's active-set QP on null-space coordinates).
+
+Only what the reference tests use is implemented (point, circle and lemniscate paths;
+sinusoid and step disturbances; fosmc with sign or sat switching, hold, computed-torque and
+pid controllers; min-tension allocation; no measurement noise); anything else raises
+NotImplementedError rather than guess.
 """
 
 from __future__ import annotations
@@ -97,22 +101,34 @@ def nominal_model(robot, J, Jd, Xdot):
 # ----------------------------------------------------------------------------- signals
 
 
+def _phase(traj, t):
+    """theta, theta', theta'' of the smooth start: omega(t) = omega (10 s^3 - 15 s^4 + 6 s^5), s = t / T."""
+    omega = 2.0 * math.pi / traj.period * (-1.0 if getattr(traj, "clockwise", False) else 1.0)
+    T = traj.ramp
+    if T > 0 and t < T:
+        s = t / T
+        return (
+            omega * T * (2.5 * s**4 - 3.0 * s**5 + s**6),
+            omega * (10 * s**3 - 15 * s**4 + 6 * s**5),
+            omega * (30 * s**2 - 60 * s**3 + 30 * s**4) / T,
+        )
+    return omega * (0.5 * T + t - T), omega, 0.0
+
+
 def reference(traj, t):
-    """X_d, X_d', X_d'' (each shape (3,)) of a point or a circle with a smoothstep speed ramp."""
+    """X_d, X_d', X_d'' (each shape (3,)) of a point, a circle or a lemniscate of Gerono."""
     if traj.type == "point":
         return np.asarray(traj.pose, float), np.zeros(3), np.zeros(3)
+    th, dth, ddth = _phase(traj, t)
+    if traj.type == "lemniscate":  # p(theta) = c + a [sin theta, sin(2 theta) / 2]
+        a = traj.amplitude
+        p = np.array([a * math.sin(th), 0.5 * a * math.sin(2 * th)])
+        dp = np.array([a * math.cos(th), a * math.cos(2 * th)])  # dp / dtheta
+        ddp = np.array([-a * math.sin(th), -2 * a * math.sin(2 * th)])
+        pos = np.append(np.asarray(traj.center) + p, traj.phi)
+        return pos, np.append(dp * dth, 0.0), np.append(ddp * dth**2 + dp * ddth, 0.0)
     if traj.type != "circle":
         raise NotImplementedError(traj.type)
-    omega = 2.0 * math.pi / traj.period * (-1.0 if traj.clockwise else 1.0)
-    T = traj.ramp
-    if T > 0 and t < T:  # omega(t) = omega (10 s^3 - 15 s^4 + 6 s^5), s = t / T
-        s = t / T
-        th = omega * T * (2.5 * s**4 - 3.0 * s**5 + s**6)
-        dth = omega * (10 * s**3 - 15 * s**4 + 6 * s**5)
-        ddth = omega * (30 * s**2 - 60 * s**3 + 30 * s**4) / T
-    else:
-        th = omega * (0.5 * T + t - T)
-        dth, ddth = omega, 0.0
     ang = traj.start_angle + th
     R = traj.radius
     c, s_ = math.cos(ang), math.sin(ang)
@@ -179,6 +195,39 @@ def min_tension_lambda(tau_p, d, lo, hi):
     return float(np.clip(-(tau_p @ d) / (d @ d), lower, upper))
 
 
+def min_norm_tensions(A, c, lo, hi):
+    """The tensions of least norm with A tau = c and lo <= tau <= hi (A = J^T, 3 x m).
+
+    Solved in the dual: tau(mu) = clip(A^T mu, lo, hi) and A tau(mu) = c, by a semismooth
+    Newton ascent on the concave dual function (Armijo backtracking), which ends at the exact
+    optimum once the bounds that are active stop changing. Raises on an infeasible step.
+    """
+    scale = max(1.0, abs(lo), abs(hi), float(np.abs(c).max()))
+
+    def dual(mu):
+        z = A.T @ mu
+        tau = np.clip(z, lo, hi)
+        return float(np.sum(0.5 * tau**2 - z * tau) + mu @ c), tau, z
+
+    mu = np.linalg.solve(A @ A.T, c)  # the unconstrained least-norm point is A^T mu
+    g, tau, z = dual(mu)
+    for _ in range(200):
+        grad = c - A @ tau
+        free = (z > lo) & (z < hi)
+        H = A[:, free] @ A[:, free].T + 1e-12 * (A @ A.T)
+        step = np.linalg.solve(H, grad)
+        g_new, tau_new, z_new = dual(mu + step)
+        if np.array_equal(free, (z_new > lo) & (z_new < hi)):  # the linear piece is solved exactly
+            if np.abs(c - A @ tau_new).max() <= 1e-10 * scale:
+                return tau_new
+        t = 1.0
+        while g_new < g + 1e-4 * t * (grad @ step) and t > 1e-12:
+            t *= 0.5
+            g_new, tau_new, z_new = dual(mu + t * step)
+        mu, g, tau, z = mu + t * step, g_new, tau_new, z_new
+    raise NotImplementedError("infeasible allocation (the oracle implements only feasible steps)")
+
+
 def hold_torques(robot, X, margin):
     """u = -r tau for the least-norm tensions in [t_min + margin, t_max] that hold X at rest."""
     J, _ = kinematics(robot, X, np.zeros(3))
@@ -219,7 +268,12 @@ def run(exp) -> dict[str, np.ndarray]:
     constant_J = getattr(ctrl, "jacobian", "constant") == "constant"
     J0, _ = kinematics(nominal, np.asarray(getattr(ctrl, "nominal_pose", (0.0, 0.0, 0.0)), float), np.zeros(3))
     if kind == "fosmc":
-        if ctrl.switching != "sign":
+        if ctrl.switching == "sign":
+            switch = np.sign
+        elif ctrl.switching == "sat":
+            width = ctrl.boundary_layer
+            switch = lambda x: np.clip(np.asarray(x) / width, -1.0, 1.0)  # noqa: E731
+        else:
             raise NotImplementedError(ctrl.switching)
         Lam, K = _gain(ctrl.Lambda), _gain(ctrl.K)
         d_alpha, d_rest = L1Caputo(ctrl.alpha, dt), L1Caputo(1.0 - ctrl.alpha, dt)
@@ -247,7 +301,7 @@ def run(exp) -> dict[str, np.ndarray]:
         s = np.zeros(3)
         if kind == "fosmc":  # eqs. (29), (35)
             s = d_alpha(e) + Lam @ e
-            v = Meq @ (Xd_dd + d_rest(Lam @ edot) + K @ np.sign(s)) + heq
+            v = Meq @ (Xd_dd + d_rest(Lam @ edot) + K @ switch(s)) + heq
         elif kind == "computed-torque":
             v = Meq @ (Xd_dd + Kp @ e + Kd @ edot) + heq
         elif kind == "pid":
@@ -269,8 +323,13 @@ def run(exp) -> dict[str, np.ndarray]:
                 + nominal.actuator_coulomb * _sgn(nominal, qdot)
                 - u_p
             ) / r
-            lam = min_tension_lambda(tau_p, -nvec / r, lo, hi)
-            u = u_p + lam * nvec
+            if m == 4:
+                lam = min_tension_lambda(tau_p, -nvec / r, lo, hi)
+                u = u_p + lam * nvec
+            else:  # tau = tau_p - N z / r over the null space: J^T tau = J^T tau_p
+                tau = min_norm_tensions(Jn.T, Jn.T @ tau_p, lo, hi)
+                u = u_p - r * (tau - tau_p)
+                lam = float(np.linalg.norm(u - u_p))  # the loop records ||N z||
         if sim.computation_delay:  # the previous sample's u; u_0 during the first period
             u_apply, u_prev = (u_prev if k > 0 else u), u
         else:

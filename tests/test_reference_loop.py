@@ -11,7 +11,7 @@ import pytest
 import oracle_loop
 from cdprlab import load_robot
 from cdprlab.dynamics import plant_derivative, plant_rhs
-from cdprlab.experiment import load_experiment
+from cdprlab.experiment import load_experiment, preset_names
 from cdprlab.simulation import simulate
 
 L1 = {"controller.fractional_method": "l1"}
@@ -31,7 +31,16 @@ CASES = {
     "case2-full-jacobian-friction": ("paper-case2", {**L1, "controller.jacobian": "full", **FRICTION}),
     "computed-torque": ("paper-case2", {"controller.type": "computed-torque"}),
     "pid": ("paper-case2", {"controller.type": "pid"}),
+    "lemniscate-fosmc": ("lemniscate-fosmc", L1),
+    "planar8-fosmc": ("planar8-fosmc", L1),
 }
+
+
+def test_every_preset_is_covered():
+    """Issue 6 asks for the comparison on each preset: a new preset needs a case here."""
+    assert set(preset_names()) <= {name for name, _ in CASES.values()}
+
+
 SERIES = {"X": "X", "Xdot": "Xdot", "Xd": "Xd", "u": "u", "tension": "tension", "s": "s", "lam": "internal_force"}
 
 
