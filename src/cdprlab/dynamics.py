@@ -64,7 +64,7 @@ def solve3(A, b, out):
     return det
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def platform_bias(Xdot, dyn, wext, h):
     """h of eq. (2): gravity, platform friction and T_d = -wext (C = 0)."""
     m = dyn[MASS]
@@ -74,7 +74,7 @@ def platform_bias(Xdot, dyn, wext, h):
     h[2] = dyn[VISC_PHI] * Xdot[2] + _coulomb(dyn[COUL_PHI], Xdot[2], vs) - wext[2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def actuator_bias(Xdot, J, Jdot, dyn, qbias):
     """Per cable: I_m r^-1 Jdot Xdot + D r^-1 J Xdot + F_c sgn(qdot) (drum torques)."""
     r = dyn[RADIUS]

@@ -35,7 +35,7 @@ METHODS = {"min-tension": 0, "centered": 1, "closed-form": 2}
 FALLBACKS = {"closest": 0, "hold": 1, "stop": 2}
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
     return a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
 
@@ -105,7 +105,7 @@ def pseudo_inverse(J, JtJ, w, P):
             P[i, a] = col[i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def lambda_interval(tau_p, d, lo, hi):
     """Admissible interval [L, U] of lambda for lo <= tau_p + lambda d <= hi.
 
@@ -140,32 +140,35 @@ def lambda_interval(tau_p, d, lo, hi):
 def choose_lambda(tau_p, d, lo, hi, method, fallback, previous):
     """The internal-force coefficient lambda; returns (lambda, feasible)."""
     L, U, iL, iU = lambda_interval(tau_p, d, lo, hi)
-    if L <= U:
-        dd = 0.0
-        for i in range(d.shape[0]):
-            dd += d[i] * d[i]
-        if method == 1:
-            if np.isfinite(L) and np.isfinite(U):
-                return 0.5 * (L + U), True
-        target = 0.0 if method == 0 else 0.5 * (lo + hi)
-        acc = 0.0
-        for i in range(d.shape[0]):
-            acc += (target - tau_p[i]) * d[i]
-        lam = acc / dd
-        if lam < L:
-            lam = L
-        if lam > U:
-            lam = U
-        return lam, True
-    if fallback == 1:
-        return previous, False
-    wl = abs(d[iL]) if iL >= 0 else 1.0
-    wu = abs(d[iU]) if iU >= 0 else 1.0
-    if not np.isfinite(L):
-        return U, False
-    if not np.isfinite(U):
-        return L, False
-    return (wl * L + wu * U) / (wl + wu), False
+    feasible = L <= U
+    if feasible:
+        if method == 1 and np.isfinite(L) and np.isfinite(U):
+            lam = 0.5 * (L + U)
+        else:
+            dd = 0.0
+            for i in range(d.shape[0]):
+                dd += d[i] * d[i]
+            target = 0.0 if method == 0 else 0.5 * (lo + hi)
+            acc = 0.0
+            for i in range(d.shape[0]):
+                acc += (target - tau_p[i]) * d[i]
+            lam = acc / dd
+            if lam < L:
+                lam = L
+            if lam > U:
+                lam = U
+    elif fallback == 1:
+        lam = previous
+    elif not np.isfinite(L):
+        lam = U
+    elif not np.isfinite(U):
+        lam = L
+    else:
+        wl = abs(d[iL]) if iL >= 0 else 1.0
+        wu = abs(d[iU]) if iU >= 0 else 1.0
+        lam = (wl * L + wu * U) / (wl + wu)
+    keep = tau_p.shape[0] + d.shape[0]  # noqa: F841 (one exit, last uses here: see trajectory.reference)
+    return lam, feasible
 
 
 @njit(cache=True, error_model="numpy")

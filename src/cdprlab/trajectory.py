@@ -146,7 +146,7 @@ def compile_trajectory(traj: Trajectory, duration: float, dt: float) -> tuple[in
     raise TypeError(traj)  # pragma: no cover
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _phase(t, omega, ramp):
     """theta, theta', theta'' of the smooth start: omega(t) ramps from 0 by a quintic smoothstep."""
     if ramp <= 0.0:
@@ -220,14 +220,17 @@ def reference(code, params, table, t, out):
             last = table.shape[0] - 1
             for k in range(3):
                 out[k] = table[last, k]
-            return
-        x = t / step
-        i = int(x)
-        if i >= table.shape[0] - 1:
-            i = table.shape[0] - 2
-        f = x - i
-        for k in range(9):
-            out[k] = (1.0 - f) * table[i, k] + f * table[i + 1, k]
+        else:
+            x = t / step
+            i = int(x)
+            if i >= table.shape[0] - 1:
+                i = table.shape[0] - 2
+            f = x - i
+            for k in range(9):
+                out[k] = (1.0 - f) * table[i, k] + f * table[i + 1, k]
+    # One exit and a last use of each array after the branches: numba's reference-count
+    # pruning then removes the per-call increfs and decrefs (docs/performance.md, round 5).
+    keep = params.shape[0] + table.shape[0] + out.shape[0]  # noqa: F841
 
 
 def sample(traj: Trajectory, times, dt: float = 1e-3) -> np.ndarray:

@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
 from cdprlab.control.base import CTC, FOSMC, HOLD, NONE, PID, SAT, SIGN, STA
 from cdprlab.fractional import caputo_step
 
+# numba's private flag for "compile without the runtime" (no reference counting; the kernel
+# must not allocate): see controller_step
+NO_RUNTIME: dict[str, Any] = {"_nrt": False}
 
-@njit(cache=True, error_model="numpy")
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _switch(kind, x, width):
     if kind == SIGN:
         if x > 0.0:
@@ -27,7 +33,7 @@ def _switch(kind, x, width):
     return np.tanh(x / width)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _sgn(x):
     if x > 0.0:
         return 1.0
@@ -36,20 +42,22 @@ def _sgn(x):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _mat3_vec(P, offset, x, out):
     for a in range(3):
         out[a] = P[offset + 3 * a] * x[0] + P[offset + 3 * a + 1] * x[1] + P[offset + 3 * a + 2] * x[2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _model_output(Meq, heq, acc, v):
     for a in range(3):
         v[a] = Meq[a, 0] * acc[0] + Meq[a, 1] * acc[1] + Meq[a, 2] * acc[2] + heq[a]
 
 
-# inline='always' into the closed loop: no reference counting on its 20 array arguments per step
-@njit(cache=True, error_model="numpy", inline="always")
+# _nrt=False: compiled without numba's runtime, so no reference counting on its 20 array
+# arguments (it allocates nothing). Inlined, or with the runtime, it paid ~20 atomic
+# increfs and as many decrefs per step, which numba's pruning cannot remove around calls.
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def controller_step(
     code,
     params,
