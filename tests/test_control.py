@@ -171,3 +171,28 @@ def test_per_axis_maxima_and_an_unresolvable_cutoff():
     coarse = simulate(load_experiment("paper-case2", {"simulation.duration": 1.0, "simulation.record_every": 40}))
     assert np.isnan(coarse.metrics()["hf_share"])
     assert 0.0 < m["hf_share"] < 1.0
+
+
+def test_hf_share_of_two_tones_is_their_power_ratio():
+    """Analytic: a 5 Hz tone of amplitude 1 and a 100 Hz tone of 0.3 -> share 0.09 / 1.09 above 15 Hz."""
+    from cdprlab.metrics import hf_share
+
+    dt = 1e-3
+    t = np.arange(10001) * dt
+    u = np.column_stack([np.sin(2 * np.pi * 5 * t) + 0.3 * np.sin(2 * np.pi * 100 * t + 0.4), 2.0 + 0 * t])
+    expected = 0.09 / 1.09  # the constant second drive has no power once its mean is removed
+    assert hf_share(u, dt, 15.0) == pytest.approx(expected, abs=2e-3)
+    assert hf_share(u, dt, 150.0) == pytest.approx(0.0, abs=2e-3)
+    assert hf_share(u, dt, 2.0) == pytest.approx(1.0, abs=2e-3)
+
+
+def test_series_metrics_equal_their_numpy_definitions():
+    res = simulate(load_experiment("paper-case2", {"simulation.duration": 3.0}))
+    m = res.metrics()
+    rho = np.hypot(*(res.Xd[:, :2] - res.X[:, :2]).T)
+    late = res.t >= min(2.0, 0.5 * res.t.size * 1e-3)  # after 2 s, or the second half of the 3001 samples
+    assert m["max_error_tracking"] == rho[late].max()
+    assert m["rmse_tracking"] == pytest.approx(np.sqrt(np.mean(rho[late] ** 2)), rel=1e-13)
+    above = np.nonzero(rho >= 1e-3)[0]
+    assert m["settling_time"] == res.t[above[-1] + 1]
+    assert res.metrics(["rmse", "hf_share"]) == {"rmse": m["rmse"], "hf_share": m["hf_share"]}

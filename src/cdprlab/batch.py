@@ -168,7 +168,7 @@ def run_one(base: Base, spec: RunSpec, returns: str = "metrics", metric_names: S
         return row
     if returns == "results":
         return result
-    metrics = result.metrics()
+    metrics = result.metrics(names)
     row = {"status": result.status, "message": result.message}
     row.update({k: float(metrics[k]) for k in names})
     row["wall_time"] = time.perf_counter() - start

@@ -9,7 +9,11 @@ series.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable
+
 import numpy as np
+from numba import njit
 
 METRICS = {
     "rmse": "RMS of the position error |(e_x, e_y)| (m)",
@@ -58,52 +62,130 @@ def settling_time(t: np.ndarray, rho: np.ndarray, threshold: float) -> float:
 
 
 def hf_share(u: np.ndarray, dt: float, cutoff: float) -> float:
-    """Power of u - mean(u) above ``cutoff`` Hz over its total power (summed over drives)."""
+    """Power of u - mean(u) above ``cutoff`` Hz over its total power (summed over drives).
+
+    The periodogram is taken on the series zero-padded to the next length with only small
+    prime factors (``scipy.fft.next_fast_len``): the same spectrum sampled a little more
+    densely, and an FFT several times faster than at a length like 10,001 = 73 x 137.
+    """
+    from scipy.fft import next_fast_len
+
     if u.shape[0] < 4 or cutoff >= 0.5 / dt:  # too short, or no frequency above the cut-off is resolved
         return float("nan")
-    x = u - u.mean(axis=0)
-    coef = np.fft.rfft(x, axis=0)
-    spec = coef.real**2 + coef.imag**2
-    freq = np.fft.rfftfreq(u.shape[0], dt)
-    total = spec.sum()
+    size = next_fast_len(u.shape[0], real=True)
+    coef = np.fft.rfft(_centred_rows(u, size), axis=1)
+    total, above = _power_above(coef, 1.0 / (size * dt), cutoff)
     if total == 0:
         return 0.0
-    return float(spec[freq > cutoff].sum() / total)
+    return float(above / total)
+
+
+@njit(cache=True, error_model="numpy")
+def _centred_rows(u, size):
+    """(m, size) array: row c is u[:, c] - mean(u[:, c]), then zeros."""
+    n, m = u.shape
+    x = np.zeros((m, size))
+    for c in range(m):
+        mean = 0.0
+        for i in range(n):
+            mean += u[i, c]
+        mean /= n
+        for i in range(n):
+            x[c, i] = u[i, c] - mean
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def _power_above(coef, df, cutoff):
+    """(total power, power at frequencies k df > cutoff) of rfft coefficients (one row per drive)."""
+    total = 0.0
+    above = 0.0
+    for c in range(coef.shape[0]):
+        for k in range(coef.shape[1]):
+            z = coef[c, k]
+            p = z.real * z.real + z.imag * z.imag
+            total += p
+            if k * df > cutoff:
+                above += p
+    return total, above
+
+
+@njit(cache=True, error_model="numpy")
+def _series_errors(t, X, Xd, late_from, threshold, out):
+    """One pass over the recorded samples (e = Xd - X, rho = hypot(e_x, e_y)).
+
+    out = [max |e_x|, max |e_y|, max |e_phi|, max rho (t >= late_from), sum rho^2 (same),
+    count (same), last index with rho >= threshold (-1: none)].
+    """
+    for k in range(7):
+        out[k] = 0.0
+    out[6] = -1.0
+    for i in range(t.shape[0]):
+        ex = Xd[i, 0] - X[i, 0]
+        ey = Xd[i, 1] - X[i, 1]
+        ep = Xd[i, 2] - X[i, 2]
+        out[0] = max(out[0], abs(ex))
+        out[1] = max(out[1], abs(ey))
+        out[2] = max(out[2], abs(ep))
+        rho = math.hypot(ex, ey)
+        if t[i] >= late_from:
+            out[3] = max(out[3], rho)
+            out[4] += rho * rho
+            out[5] += 1.0
+        if rho >= threshold:
+            out[6] = i
 
 
 def compute_metrics(
-    result, settle_threshold: float = 1e-3, hf_cutoff: float = 15.0, transient: float = 2.0
+    result,
+    settle_threshold: float = 1e-3,
+    hf_cutoff: float = 15.0,
+    transient: float = 2.0,
+    names: Iterable[str] | None = None,
 ) -> dict[str, float]:
-    """All metrics of METRICS for one Result (``transient``: seconds excluded from max_error_tracking)."""
+    """The metrics of METRICS (or only ``names``) for one Result.
+
+    ``transient``: seconds left out of the ``*_tracking`` metrics (at most half the run).
+    """
     acc = result.accumulators
     cnt = result.counters
     n = max(acc["samples"], 1.0)
     duration = n / result.experiment.simulation.control_rate
-    rho = np.hypot(*(result.Xd[:, :2] - result.X[:, :2]).T) if result.t.size else np.zeros(0)
     dt_rec = result.experiment.simulation.dt * result.experiment.simulation.record_every
-    late = result.t >= min(transient, 0.5 * duration)
-    abs_err = np.abs(result.Xd - result.X).max(axis=0, initial=0.0) if result.t.size else np.full(3, np.nan)
-    return {
+    t = result.t
+    series = np.empty(7)
+    _series_errors(t, result.X, result.Xd, min(transient, 0.5 * duration), settle_threshold, series)
+    if t.size == 0:
+        max_axis = [float("nan")] * 3
+        settle = float("nan")
+    else:
+        max_axis = [float(v) for v in series[:3]]
+        last = int(series[6])
+        settle = float(t[0]) if last < 0 else (float("inf") if last + 1 >= t.size else float(t[last + 1]))
+    late_count = series[5]
+    wanted = set(METRICS if names is None else names)
+    out = {
         "rmse": float(np.sqrt(acc["ise"] / duration)),
         "rmse_x": float(np.sqrt(acc["sum_ex2"] / n)),
         "rmse_y": float(np.sqrt(acc["sum_ey2"] / n)),
         "rmse_phi": float(np.sqrt(acc["sum_ephi2"] / n)),
         "max_error": acc["max_error"],
-        "max_error_x": float(abs_err[0]),
-        "max_error_y": float(abs_err[1]),
-        "max_error_phi": float(abs_err[2]),
-        "max_error_tracking": float(rho[late].max(initial=0.0)),
-        "rmse_tracking": float(np.sqrt(np.mean(rho[late] ** 2))) if late.any() else float("nan"),
+        "max_error_x": max_axis[0],
+        "max_error_y": max_axis[1],
+        "max_error_phi": max_axis[2],
+        "max_error_tracking": float(series[3]),
+        "rmse_tracking": float(np.sqrt(series[4] / late_count)) if late_count > 0 else float("nan"),
         "iae": acc["iae"],
         "ise": acc["ise"],
         "itae": acc["itae"],
-        "settling_time": settling_time(result.t, rho, settle_threshold),
+        "settling_time": settle,
         "effort": acc["effort"],
         "chattering": acc["total_variation"],
-        "hf_share": hf_share(result.u, dt_rec, hf_cutoff),
+        "hf_share": hf_share(result.u, dt_rec, hf_cutoff) if "hf_share" in wanted else float("nan"),
         "tension_min": acc["tension_min"],
         "tension_max": acc["tension_max"],
         "slack_share": cnt["slack_samples"] / n,
         "infeasible_steps": float(cnt["infeasible_steps"]),
         "saturated_steps": float(cnt["saturated_steps"]),
     }
+    return out if names is None else {k: out[k] for k in names}

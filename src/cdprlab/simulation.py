@@ -14,6 +14,7 @@ counted and recorded as events; nothing is clipped silently.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -498,10 +499,11 @@ class Result:
     def completed(self) -> bool:
         return self.status == "completed"
 
-    def metrics(self) -> dict[str, float]:
+    def metrics(self, names: Iterable[str] | None = None) -> dict[str, float]:
+        """The run's metrics (cdprlab.metrics.METRICS), or only those in ``names``."""
         from cdprlab.metrics import compute_metrics
 
-        return compute_metrics(self)
+        return compute_metrics(self, names=names)
 
     def write(self, folder: str | Path) -> Path:
         """Write the run to ``folder`` atomically (complete or absent)."""

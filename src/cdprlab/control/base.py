@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,13 +68,25 @@ def parse_gain(value, source: str, key: str, positive_definite: bool = True) -> 
         )
     if not np.all(np.isfinite(arr)):
         raise ConfigError(source, key, "entries must be finite")
+    arr = np.ascontiguousarray(arr)
     if positive_definite:
-        if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
-            raise ConfigError(source, key, "must be symmetric")
-        eig = np.linalg.eigvalsh(arr)
-        if eig.min() <= 0:
-            raise ConfigError(source, key, f"must be positive definite (smallest eigenvalue {eig.min():.4g})")
-    return np.ascontiguousarray(arr)
+        problem = _spd_problem(arr.tobytes())
+        if problem:
+            raise ConfigError(source, key, problem)
+    return arr
+
+
+@functools.lru_cache(maxsize=256)
+def _spd_problem(matrix: bytes) -> str:
+    """ "" if the 3x3 float64 matrix (as bytes) is symmetric positive definite, else the problem
+    (memoised: a batch checks the same gains at every run)."""
+    arr = np.frombuffer(matrix).reshape(3, 3)
+    if not np.abs(arr - arr.T).max() <= 1e-12 * max(1.0, np.abs(arr).max()):
+        return "must be symmetric"
+    eig = np.linalg.eigvalsh(arr)
+    if eig.min() <= 0:
+        return f"must be positive definite (smallest eigenvalue {eig.min():.4g})"
+    return ""
 
 
 def identity_operator(dt: float) -> Caputo:

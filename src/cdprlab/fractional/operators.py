@@ -57,6 +57,7 @@ method state...]``. Both are plain 1-D C-contiguous arrays, no allocation per ca
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -380,10 +381,23 @@ def _phi2(z: np.ndarray) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=64)
 def fast_l1_coefficients(
     alpha: float, dt: float, horizon: int, tol: float
 ) -> tuple[float, float, np.ndarray, np.ndarray, np.ndarray]:
-    """(c_loc, c_prev, decay, A, B) of the fast-L1 recursion (weights folded into A, B)."""
+    """(c_loc, c_prev, decay, A, B) of the fast-L1 recursion (weights folded into A, B).
+
+    Memoised (a batch builds the same operators at every run); the arrays are read-only.
+    """
+    c_loc, c_prev, decay, a, b = _fast_l1_coefficients(float(alpha), float(dt), int(horizon), float(tol))
+    for arr in (decay, a, b):
+        arr.flags.writeable = False
+    return c_loc, c_prev, decay, a, b
+
+
+def _fast_l1_coefficients(
+    alpha: float, dt: float, horizon: int, tol: float
+) -> tuple[float, float, np.ndarray, np.ndarray, np.ndarray]:
     scale = dt ** (-alpha)
     c_loc = scale * float(special.rgamma(2.0 - alpha))
     c_prev = scale * float(special.rgamma(1.0 - alpha))
