@@ -100,3 +100,55 @@ def test_lambda_interval_and_choices():
     lam, ok = choose_lambda(wide, d, 5.0, 60.0, 0, 0, 0.0)
     tau = wide + lam * d
     assert not ok and (5.0 - tau.min()) == pytest.approx(tau.max() - 60.0)  # closest: equal violations
+
+
+def _closure_margin_lp(W):
+    """max s with W tau = 0, sum tau = 1, tau_i >= s (scipy's HiGHS)."""
+    k, m = W.shape
+    A_eq = np.vstack([np.hstack([W, np.zeros((k, 1))]), np.append(np.ones(m), 0.0)])
+    res = linprog(
+        np.append(np.zeros(m), -1.0),
+        A_ub=np.hstack([-np.eye(m), np.ones((m, 1))]),
+        b_ub=np.zeros(m),
+        A_eq=A_eq,
+        b_eq=np.append(np.zeros(k), 1.0),
+        bounds=[(0, None)] * m + [(None, None)],
+    )
+    return -res.fun if res.status == 0 else -np.inf
+
+
+def test_wrench_closure_of_four_cables_agrees_with_a_linear_program():
+    from cdprlab.tension import wrench_closure
+
+    rng = np.random.default_rng(11)
+    answers = []
+    for _ in range(300):
+        W = rng.normal(size=(3, 4))
+        lp = _closure_margin_lp(W)
+        if abs(lp - 1e-9) < 1e-7:  # too close to the threshold to compare
+            continue
+        answers.append(wrench_closure(W))
+        assert answers[-1] == (lp > 1e-9)
+    assert 0 < sum(answers) < len(answers)  # both outcomes were tested
+    # the presets are fully constrained at home; all cables pulling one way are not
+    for name in ("paper", "planar-8"):
+        robot = load_robot(name)
+        assert wrench_closure(robot.structure_matrix(np.zeros(3)))
+    assert not wrench_closure(np.array([[1.0, 1.0, 1.0, 1.0], [0.1, -0.1, 0.2, -0.2], [0.0, 0.1, -0.1, 0.0]]))
+
+
+def test_hull_equations_equal_scipys_convex_hull():
+    from scipy.spatial import ConvexHull
+
+    from cdprlab.kinematics import hull_equations
+
+    rng = np.random.default_rng(5)
+    sets = [rng.normal(size=(n, 2)) for n in (3, 4, 8, 30)]
+    # a repeated point and a point inside an edge (collinear)
+    sets.append(np.array([[-1.0, -1.0], [-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [0.0, -1.0]]))
+    for pts in sets:
+        ours = hull_equations(pts)
+        ref = ConvexHull(pts).equations
+        assert ours.shape == ref.shape
+        for row in ref:  # the same facets, in any order
+            assert np.abs(ours - row).max(axis=1).min() < 1e-12

@@ -143,3 +143,36 @@ def forward_kinematics(
                 )
             return X
     raise KinematicsError(f"forward kinematics did not converge in {max_iter} iterations")
+
+
+def hull_equations(points) -> np.ndarray:
+    """Facets of the convex hull of 2-D points as rows [a, b, c]: a x + b y + c <= 0 inside.
+
+    (a, b) is the outward unit normal, as in ``scipy.spatial.ConvexHull(points).equations``
+    (a test compares the two); Andrew's monotone chain, because importing scipy.spatial for
+    the hull of a robot's few anchors costs ~0.1 s at every start of the CLI.
+    """
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, float)})
+
+    def chain(seq):
+        out: list[tuple[float, float]] = []
+        for p in seq:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0.0:  # a left turn: keep
+                    break
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = chain(pts), chain(pts[::-1])
+    ring = lower[:-1] + upper[:-1]  # counter-clockwise, no repeated point
+    if len(ring) < 3:
+        raise ValueError("the points span no area")
+    rows = []
+    for (px, py), (qx, qy) in zip(ring, ring[1:] + ring[:1], strict=True):
+        dx, dy = qx - px, qy - py
+        n = np.hypot(dx, dy)
+        a, b = dy / n, -dx / n  # outward for a counter-clockwise ring
+        rows.append((a, b, -(a * px + b * py)))
+    return np.ascontiguousarray(rows, dtype=float)

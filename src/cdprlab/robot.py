@@ -23,7 +23,7 @@ from cdprlab import config
 from cdprlab.config import field
 from cdprlab.dynamics import NDYN
 from cdprlab.errors import ConfigError
-from cdprlab.kinematics import cable_state, jacobian_rate, pack_geometry
+from cdprlab.kinematics import cable_state, hull_equations, jacobian_rate, pack_geometry
 
 Point = tuple[float, float]
 
@@ -162,10 +162,7 @@ class Robot:
 
 
 def _inside_hull(anchors: np.ndarray, points: np.ndarray) -> bool:
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(anchors)
-    eq = hull.equations  # a.x + b <= 0 inside
+    eq = hull_equations(anchors)  # a.x + b <= 0 inside
     return bool(np.all(points @ eq[:, :2].T + eq[:, 2] < 0))
 
 

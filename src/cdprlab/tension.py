@@ -202,6 +202,13 @@ def wrench_closure(W: np.ndarray) -> bool:
     if np.linalg.matrix_rank(W) < W.shape[0]:
         return False
     m = W.shape[1]
+    if m == W.shape[0] + 1:
+        # one degree of redundancy: the LP's optimum below is min(n) / sum(n) for the null
+        # vector n of W (tau = n / sum(n) is the only candidate), so no LP (and no ~0.1 s
+        # import of scipy.optimize at every start of the CLI for the paper's robot)
+        n = np.linalg.svd(W)[2][-1]
+        total = n.sum()
+        return bool(total != 0.0 and (n / total).min() > 1e-9)
     # maximise s subject to W tau = 0, sum tau = 1, tau_i >= s
     c = np.zeros(m + 1)
     c[-1] = -1.0

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from cdprlab.errors import InfeasibleTensions, WorkspaceError
-from cdprlab.kinematics import cable_geometry
+from cdprlab.kinematics import cable_geometry, hull_equations
 from cdprlab.tension import box_constraints, lambda_interval, lp_minmax, null_basis, null_vector_4, pseudo_inverse_apply
 from cdprlab.trajectory import compile_trajectory, reference, sample
 
@@ -92,12 +92,6 @@ def first_bad_sample(start, times, traj_code, traj_params, traj_table, geom, hul
     return -1, 0
 
 
-def _hull_equations(anchors: np.ndarray) -> np.ndarray:
-    from scipy.spatial import ConvexHull
-
-    return np.ascontiguousarray(ConvexHull(anchors).equations)
-
-
 def check_path(exp, rate: float = 100.0) -> None:
     """Raise WorkspaceError at the first sample of X_d where the nominal robot cannot
     produce the wrench the motion needs (gravity and inertia, no disturbance) with
@@ -106,7 +100,7 @@ def check_path(exp, rate: float = 100.0) -> None:
     times = np.arange(0.0, exp.simulation.duration + 0.5 / rate, 1.0 / rate)
     code, params, table = compile_trajectory(exp.trajectory, float(times.max(initial=0.0)), 1e-3)
     geom = robot.geometry
-    hull = _hull_equations(np.asarray(robot.anchors, float))
+    hull = hull_equations(robot.anchors)
     gx, gy = robot.gravity
     start = 0
     while True:

@@ -92,3 +92,28 @@ def test_fast_l1_matches_fft_l1_at_every_step_of_1e6_steps():
     for m in np.linspace(1, n - 1, 12).astype(int):
         direct = float(c * np.sum(b[:m] * dx[m:0:-1]))
         assert abs(direct - got[m]) <= tol * s[m] + 1e-11
+
+
+def test_exponentials_cached_on_disk_equal_a_fresh_build(tmp_path, monkeypatch):
+    """The next process loads the set from disk: same numbers, and a damaged or unwritable
+    cache only means building again."""
+    from cdprlab.fractional.exponentials import build_soe
+
+    monkeypatch.setenv("CDPRLAB_CACHE_DIR", str(tmp_path))
+    load = soe_kernel.__wrapped__  # past the in-process cache
+    fresh = build_soe(0.37, 1000, 1e-8)
+    first = load(0.37, 1000, 1e-8)
+    (written,) = tmp_path.glob("soe-*.npz")
+    second = load(0.37, 1000, 1e-8)  # from the file
+    for soe in (first, second):
+        np.testing.assert_array_equal(soe.nodes, fresh.nodes)
+        np.testing.assert_array_equal(soe.weights, fresh.weights)
+        assert (soe.max_rel_error, soe.step, soe.n_lumped, soe.c0) == (
+            fresh.max_rel_error, fresh.step, fresh.n_lumped, fresh.c0,
+        )  # fmt: skip
+    assert len(list(tmp_path.glob("soe-*.npz"))) == 1  # another key would be another file
+    written.write_bytes(b"not an npz file")
+    np.testing.assert_array_equal(load(0.37, 1000, 1e-8).nodes, fresh.nodes)
+    monkeypatch.setenv("CDPRLAB_CACHE_DIR", str(tmp_path / "file-not-dir"))
+    (tmp_path / "file-not-dir").write_text("")
+    np.testing.assert_array_equal(load(0.37, 1000, 1e-8).weights, fresh.weights)

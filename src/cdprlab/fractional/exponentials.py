@@ -39,12 +39,14 @@ is cached.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
-from scipy import special
 
 __all__ = ["SumOfExponentials", "soe_kernel", "DEFAULT_HORIZON"]
 
@@ -96,6 +98,8 @@ def relative_error(nodes: np.ndarray, weights: np.ndarray, alpha: float, tau: np
 def _trapezoid_step(alpha: float, tol: float) -> float:
     g = math.gamma(1.0 + alpha)
 
+    from scipy import special
+
     def bound(h: float) -> float:
         return 2.0 * abs(np.exp(special.loggamma(1.0 + alpha + 2j * np.pi / h))) / g
 
@@ -133,6 +137,8 @@ def _gauss_of_discrete(x: np.ndarray, w: np.ndarray, m: int) -> tuple[np.ndarray
 
 
 def _build(alpha: float, horizon: int, tol: float, c0: float, m: int, h: float) -> tuple[np.ndarray, np.ndarray]:
+    from scipy import special
+
     g = math.gamma(1.0 + alpha)
     smax = float(special.gammainccinv(1.0 + alpha, 0.25 * tol))
     uc = math.log(c0 / horizon)
@@ -153,7 +159,9 @@ def _build(alpha: float, horizon: int, tol: float, c0: float, m: int, h: float) 
 def soe_kernel(alpha: float, horizon: int, tol: float) -> SumOfExponentials:
     """Build (and verify) the exponentials for ``0 < alpha < 1`` on ``tau in [1, horizon]``.
 
-    Cached per ``(alpha, horizon, tol)``. Raises ``ValueError`` unless ``0 < alpha < 1``,
+    Cached per ``(alpha, horizon, tol)`` in the process and on disk (:func:`_disk_file`: the
+    next process loads the set in ~0.1 ms instead of importing scipy.special and building it,
+    as numba's cache does for the kernels). Raises ``ValueError`` unless ``0 < alpha < 1``,
     ``horizon >= 1`` and ``1e-14 <= tol < 1``.
     """
     alpha = float(alpha)
@@ -164,6 +172,85 @@ def soe_kernel(alpha: float, horizon: int, tol: float) -> SumOfExponentials:
     if not 1e-14 <= tol < 1.0:
         raise ValueError(f"tol must be in [1e-14, 1), got {tol!r}")
     horizon = int(horizon)
+    tol = float(tol)
+    files = _disk_files(alpha, horizon, tol)
+    for path in files:
+        found = _load(path, alpha, horizon, tol)
+        if found is not None:
+            return found
+    soe = build_soe(alpha, horizon, tol)
+    for path in files:
+        if _save(path, soe):
+            break
+    return soe
+
+
+# ----- the on-disk cache: one .npz per set, keyed by the arguments and this file's source
+
+
+def _disk_files(alpha: float, horizon: int, tol: float) -> list[Path]:
+    """Where a set may be cached: $CDPRLAB_CACHE_DIR; else beside numba's cache of the kernels
+    ($NUMBA_CACHE_DIR/cdprlab, or this package's __pycache__), then $XDG_CACHE_HOME/cdprlab
+    (~/.cache/cdprlab)."""
+    key = hashlib.sha256(_SOURCE_DIGEST + repr((alpha, horizon, tol)).encode()).hexdigest()[:24]
+    name = f"soe-{key}.npz"
+    for var, sub in (("CDPRLAB_CACHE_DIR", ""), ("NUMBA_CACHE_DIR", "cdprlab")):
+        if os.environ.get(var):
+            return [Path(os.environ[var]) / sub / name]
+    xdg = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return [Path(__file__).parent / "__pycache__" / name, xdg / "cdprlab" / name]
+
+
+def _source_digest() -> bytes:
+    try:
+        return hashlib.sha256(Path(__file__).read_bytes()).digest()
+    except OSError:  # pragma: no cover - no source: never match an old file
+        return os.urandom(32)
+
+
+_SOURCE_DIGEST = _source_digest()
+
+
+def _load(path: Path, alpha: float, horizon: int, tol: float) -> SumOfExponentials | None:
+    try:
+        with np.load(path) as data:
+            nodes, weights, meta = data["nodes"], data["weights"], data["meta"]
+    except (OSError, KeyError, ValueError, EOFError):  # absent, unreadable or damaged: build again
+        return None
+    if nodes.shape != weights.shape or meta.shape != (4,) or not (np.isfinite(meta).all() and meta[0] <= tol):
+        return None
+    return SumOfExponentials(
+        alpha=alpha,
+        horizon=horizon,
+        tol=tol,
+        nodes=np.ascontiguousarray(nodes, dtype=np.float64),
+        weights=np.ascontiguousarray(weights, dtype=np.float64),
+        max_rel_error=float(meta[0]),
+        step=float(meta[1]),
+        n_lumped=int(meta[2]),
+        c0=float(meta[3]),
+    )
+
+
+def _save(path: Path, soe: SumOfExponentials) -> bool:
+    """Write atomically (a temporary file renamed into place); False if the folder is not writable."""
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = np.array([soe.max_rel_error, soe.step, soe.n_lumped, soe.c0])
+        np.savez(tmp, nodes=soe.nodes, weights=soe.weights, meta=meta)
+        os.replace(tmp, path)
+        return True
+    except OSError:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:  # e.g. the "folder" is a file
+            pass
+        return False
+
+
+def build_soe(alpha: float, horizon: int, tol: float) -> SumOfExponentials:
+    """The construction of the module docstring, without any cache (arguments as checked by soe_kernel)."""
     tau = tau_grid(horizon)
     # Every 8th grid point: a candidate failing there fails on the whole grid (its maximum
     # there is no larger), so most candidates are rejected at 1/8 of the cost; the accepted

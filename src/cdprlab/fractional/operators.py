@@ -65,7 +65,6 @@ import numpy as np
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
-from scipy import special
 
 from cdprlab.fractional.exponentials import DEFAULT_HORIZON, soe_kernel
 
@@ -381,6 +380,11 @@ def _phi2(z: np.ndarray) -> np.ndarray:
     return out
 
 
+def _rgamma(x: float) -> float:
+    """1 / Gamma(x) for x >= 0 (0 at x = 0, the pole; math.gamma, so no scipy.special import)."""
+    return 0.0 if x == 0.0 else 1.0 / math.gamma(x)
+
+
 @functools.lru_cache(maxsize=64)
 def fast_l1_coefficients(
     alpha: float, dt: float, horizon: int, tol: float
@@ -399,8 +403,8 @@ def _fast_l1_coefficients(
     alpha: float, dt: float, horizon: int, tol: float
 ) -> tuple[float, float, np.ndarray, np.ndarray, np.ndarray]:
     scale = dt ** (-alpha)
-    c_loc = scale * float(special.rgamma(2.0 - alpha))
-    c_prev = scale * float(special.rgamma(1.0 - alpha))
+    c_loc = scale * _rgamma(2.0 - alpha)
+    c_prev = scale * _rgamma(1.0 - alpha)
     if alpha <= 0.0 or alpha >= 1.0:
         empty = np.zeros(0)
         return c_loc, c_prev, empty, empty.copy(), empty.copy()
@@ -622,7 +626,7 @@ class Caputo:
         a, dt = self.alpha, self.dt
         cap = hz + 1
         if self.method == "l1":
-            c0 = dt ** (-a) * float(special.rgamma(2.0 - a))
+            c0 = dt ** (-a) * _rgamma(2.0 - a)
             if old is None:
                 body = _l1_weights(a, 0, cap)
             else:  # keep the old prefix bit for bit
