@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from cdprlab.errors import InfeasibleTensions
+from cdprlab.jit import NO_RUNTIME
 
 METHODS = {"min-tension": 0, "centered": 1, "closed-form": 2}
 FALLBACKS = {"closest": 0, "hold": 1, "stop": 2}
@@ -45,13 +46,10 @@ def null_vector_4(J, n):
     """Unit null vector of J^T (J is 4x3) by cofactors, oriented so that sum(n) >= 0."""
     sign = 1.0
     for i in range(4):
-        rows = [0, 0, 0]
-        k = 0
-        for j in range(4):
-            if j != i:
-                rows[k] = j
-                k += 1
-        a, b, c = rows[0], rows[1], rows[2]
+        # the other three rows, without a list (a list is an allocation at every call)
+        a = 1 if i == 0 else 0
+        b = 2 if i <= 1 else 1
+        c = 3 if i <= 2 else 2
         n[i] = sign * _det3(J[a, 0], J[b, 0], J[c, 0], J[a, 1], J[b, 1], J[c, 1], J[a, 2], J[b, 2], J[c, 2])
         sign = -sign
     norm = np.sqrt(n[0] ** 2 + n[1] ** 2 + n[2] ** 2 + n[3] ** 2)
@@ -507,7 +505,7 @@ def _pivot(T, rows, cols, pr, pc):
     T[pr, pc] = 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _simplex(T, basis, p, n_allowed, width, tol):
     """Bland's-rule simplex on tableau T (p constraint rows + objective row p); True if optimal."""
     for _ in range(50 * (width + p)):
@@ -534,7 +532,7 @@ def _simplex(T, basis, p, n_allowed, width, tol):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def lp_minmax(C, b, w, T, basis, y):
     """min t over (y, t) subject to C_k y + w_k t >= b_k; returns (t, ok) and y.
 
@@ -589,7 +587,7 @@ def lp_minmax(C, b, w, T, basis, y):
     return T[rows, p + r], True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def allocate_redundant(
     N, tau_p, lo, hi, radius, method, fallback, u_null,
     C, b, w, y0, y, ykeep, Jm, R, d, z, rv, uq, act, T, basis,

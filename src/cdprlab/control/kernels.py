@@ -2,17 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numba import njit
 
 from cdprlab.control.base import CTC, FOSMC, HOLD, NONE, PID, SAT, SIGN, STA
 from cdprlab.fractional import caputo_step
-
-# numba's private flag for "compile without the runtime" (no reference counting; the kernel
-# must not allocate): see controller_step
-NO_RUNTIME: dict[str, Any] = {"_nrt": False}
+from cdprlab.jit import NO_RUNTIME
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -54,9 +49,8 @@ def _model_output(Meq, heq, acc, v):
         v[a] = Meq[a, 0] * acc[0] + Meq[a, 1] * acc[1] + Meq[a, 2] * acc[2] + heq[a]
 
 
-# _nrt=False: compiled without numba's runtime, so no reference counting on its 20 array
-# arguments (it allocates nothing). Inlined, or with the runtime, it paid ~20 atomic
-# increfs and as many decrefs per step, which numba's pruning cannot remove around calls.
+# Without numba's runtime (cdprlab.jit.NO_RUNTIME): inlined, or with the runtime, it paid ~20
+# atomic increfs and as many decrefs per step on its 20 array arguments.
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def controller_step(
     code,
