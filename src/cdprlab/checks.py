@@ -5,8 +5,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from cdprlab.control import FractionalSMC, parse_gain
+from cdprlab.dynamics import forward_dynamics, plant_rhs
 
 
 def _controller_jacobians(exp):
@@ -29,7 +31,7 @@ def uncertainty_bound(exp) -> dict[str, float]:
     mapped through the true M_eq. Returned per axis as max |Delta_i| over the path.
     """
     from cdprlab.disturbance import sample as sample_disturbance
-    from cdprlab.dynamics import equivalent_model, forward_dynamics
+    from cdprlab.dynamics import equivalent_model
     from cdprlab.trajectory import sample as sample_path
 
     sim = exp.simulation
@@ -74,25 +76,62 @@ def observed_uncertainty(result) -> dict[str, float]:
     see but the true J(X) does), the model error times the switching term, the start
     transient, saturation. With ``record_every > 1`` only the recorded samples count.
     """
-    from cdprlab.dynamics import forward_dynamics
-
     exp = result.experiment
     nominal, true = exp.robot, exp.true_robot
-    _, dyn_n = nominal.packed()
-    _, dyn_t = true.packed()
-    model_jacobians = _controller_jacobians(exp)
-    m = nominal.cables
-    zero_w = np.zeros(3)
-    Meq, heq, h, qb, rhs = np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(m), np.empty(3)
-    acc_true, acc_hat = np.empty(3), np.empty(3)
+    geom_t, dyn_t = true.packed()
+    geom_n, dyn_n = nominal.packed()
+    constant = getattr(exp.controller, "jacobian", "constant") == "constant"
+    J0 = np.ascontiguousarray(nominal.jacobian(np.asarray(getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)))))
     worst = np.zeros(3)
-    for X, Xd, u, w in zip(result.X, result.Xdot, result.u, result.disturbance, strict=True):
-        u = np.ascontiguousarray(u)
-        forward_dynamics(Xd, u, true.jacobian(X), true.jacobian_rate(X, Xd), dyn_t, w, acc_true, Meq, heq, h, qb, rhs)
-        Jn, Jdn = model_jacobians(X, Xd)
-        forward_dynamics(Xd, u, Jn, Jdn, dyn_n, zero_w, acc_hat, Meq, heq, h, qb, rhs)
-        worst = np.maximum(worst, np.abs(acc_true - acc_hat))
+    _observed_delta(
+        result.X, result.Xdot, result.u, result.disturbance, geom_t, dyn_t, geom_n, dyn_n, constant, J0, worst
+    )
     return {"x": float(worst[0]), "y": float(worst[1]), "phi": float(worst[2])}
+
+
+@njit(cache=True, error_model="numpy")
+def _observed_delta(X, Xdot, U, W, geom_t, dyn_t, geom_n, dyn_n, constant_J, J0, worst):
+    """worst[i] = max over the samples of |true acceleration - nominal prediction|_i (see above).
+
+    The true plant is plant_rhs (J(X), dJ/dt, the sample's disturbance); the prediction is the
+    nominal model with the constant J0 (dJ/dt = 0) or, for the full-J controller, plant_rhs of
+    the nominal robot without disturbance (the same eqs. (14)-(20)).
+    """
+    m = U.shape[1]
+    y = np.empty(6)
+    dy = np.empty(6)
+    J = np.empty((m, 3))
+    Jd = np.empty((m, 3))
+    Jd0 = np.zeros((m, 3))
+    Meq = np.empty((3, 3))
+    heq = np.empty(3)
+    h = np.empty(3)
+    qb = np.empty(m)
+    rhs = np.empty(3)
+    acc_hat = np.empty(3)
+    zero_w = np.zeros(3)
+    u = np.empty(m)
+    w = np.empty(3)
+    v = np.empty(3)
+    for k in range(X.shape[0]):
+        for a in range(3):
+            y[a] = X[k, a]
+            y[3 + a] = Xdot[k, a]
+            w[a] = W[k, a]
+            v[a] = Xdot[k, a]
+        for i in range(m):
+            u[i] = U[k, i]
+        plant_rhs(y, u, w, geom_t, dyn_t, dy, J, Jd, Meq, rhs)
+        true0, true1, true2 = dy[3], dy[4], dy[5]
+        if constant_J:
+            forward_dynamics(v, u, J0, Jd0, dyn_n, zero_w, acc_hat, Meq, heq, h, qb, rhs)
+        else:
+            plant_rhs(y, u, zero_w, geom_n, dyn_n, dy, J, Jd, Meq, rhs)
+            for a in range(3):
+                acc_hat[a] = dy[3 + a]
+        worst[0] = max(worst[0], abs(true0 - acc_hat[0]))
+        worst[1] = max(worst[1], abs(true1 - acc_hat[1]))
+        worst[2] = max(worst[2], abs(true2 - acc_hat[2]))
 
 
 def paper_conditions(exp, result=None) -> dict[str, Any]:
