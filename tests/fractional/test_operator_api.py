@@ -215,3 +215,38 @@ def test_borrowed_view_is_the_slice_and_writes_through():
         got = scale_view(arr, start, length, 2.5)
         np.testing.assert_array_equal(arr, expected)  # written through, nothing else touched
         np.testing.assert_array_equal(got, expected[start : start + length])
+
+
+_FIRST = """
+import numpy as np
+from cdprlab.fractional import caputo
+x = np.sin(np.linspace(0.0, 3.0, 400))[:, None] * np.array([1.0, 0.5, 0.2])
+caputo(x, 0.5, 1e-3)  # compiles caputo_run (and its callees) into the fresh cache
+"""
+_SECOND = """
+import numpy as np
+from cdprlab.fractional import Caputo, caputo
+x = np.sin(np.linspace(0.0, 3.0, 400))[:, None] * np.array([1.0, 0.5])
+whole = caputo(x, 0.5, 1e-2)  # caputo_run loaded from the cache
+op = Caputo(0.5, 1e-2, channels=2)
+stepped = np.array([op.step(r) for r in x])  # caputo_step compiled here
+print(int(np.array_equal(stepped, whole)), float(np.abs(stepped - whole).max()))
+"""
+
+
+@pytest.mark.slow
+def test_step_and_whole_signal_agree_bitwise_across_processes(tmp_path):
+    """caputo() loaded from a cache another process wrote = Caputo.step compiled here, to the bit.
+
+    With fastmath reassociation in the history sums they differed by ~2e-15 in this order (the
+    cache written by a 3-channel run, then caputo() before the first step), which also made
+    test_copy_is_independent_and_fresh fail after `make bench`."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    subprocess.run([sys.executable, "-c", _FIRST], env=env, check=True)
+    out = subprocess.run([sys.executable, "-c", _SECOND], env=env, check=True, capture_output=True, text=True)
+    equal, diff = out.stdout.split()
+    assert equal == "1", f"largest difference {diff}"

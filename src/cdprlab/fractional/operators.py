@@ -148,42 +148,72 @@ def _view(typingctx, arr, start, length):
     return view_type(arr, start, length), codegen
 
 
-_FM = {"reassoc", "contract", "nsz"}
+# The history sums below add in four interleaved lanes (element k goes to lane k % 4, each
+# lane in order, then (l0 + l1) + (l2 + l3)), written out, without fastmath: the rounding is
+# then the same however LLVM compiles, inlines or vectorises the code. With
+# fastmath="reassoc" it was not: caputo_run and Caputo.step differed in the last bit when one
+# of them had been compiled in another process (numba links a cached callee differently from
+# a fresh one). The updates of V are a separate elementwise loop, which vectorises as it is.
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, inline="always")
+def _sum_lanes(v):
+    """sum(v) in four interleaved lanes (see above)."""
+    s0 = s1 = s2 = s3 = 0.0
+    m = v.size // 4
+    for j in range(m):
+        k = 4 * j
+        s0 += v[k]
+        s1 += v[k + 1]
+        s2 += v[k + 2]
+        s3 += v[k + 3]
+    for k in range(4 * m, v.size):
+        s0 += v[k]
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True)
 def _fast_l1_history(decay, a, b, v, y2, y1):
     """V <- decay V + a y2 + b y1 ; returns sum(V). Contiguous, vectorisable."""
-    h = 0.0
     for k in range(v.size):
-        nv = decay[k] * v[k] + a[k] * y2 + b[k] * y1
-        v[k] = nv
-        h += nv
-    return h
+        v[k] = decay[k] * v[k] + a[k] * y2 + b[k] * y1
+    return _sum_lanes(v)
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True)
 def _fast_l1_history3(decay, a, b, v0, v1, v2, y20, y10, y21, y11, y22, y12):
-    """:func:`_fast_l1_history` for three channels in one pass: decay[k], a[k], b[k] are
-    loaded once for the three states (v0, v1, v2: one contiguous block per channel, so the
-    loop still vectorises); returns the three sums."""
-    h0 = 0.0
-    h1 = 0.0
-    h2 = 0.0
+    """:func:`_fast_l1_history` for three channels in one pass (decay[k], a[k], b[k] loaded
+    once for the three states v0, v1, v2); returns the three sums, each exactly what
+    _fast_l1_history returns for its channel."""
     for k in range(v0.size):
         d = decay[k]
         ak = a[k]
         bk = b[k]
-        n0 = d * v0[k] + ak * y20 + bk * y10
-        n1 = d * v1[k] + ak * y21 + bk * y11
-        n2 = d * v2[k] + ak * y22 + bk * y12
-        v0[k] = n0
-        v1[k] = n1
-        v2[k] = n2
-        h0 += n0
-        h1 += n1
-        h2 += n2
-    return h0, h1, h2
+        v0[k] = d * v0[k] + ak * y20 + bk * y10
+        v1[k] = d * v1[k] + ak * y21 + bk * y11
+        v2[k] = d * v2[k] + ak * y22 + bk * y12
+    # the three lane sums in one loop: 12 independent chains instead of 3 x 4 one after another
+    p0 = p1 = p2 = p3 = q0 = q1 = q2 = q3 = r0 = r1 = r2 = r3 = 0.0
+    m = v0.size // 4
+    for j in range(m):
+        k = 4 * j
+        p0 += v0[k]
+        p1 += v0[k + 1]
+        p2 += v0[k + 2]
+        p3 += v0[k + 3]
+        q0 += v1[k]
+        q1 += v1[k + 1]
+        q2 += v1[k + 2]
+        q3 += v1[k + 3]
+        r0 += v2[k]
+        r1 += v2[k + 1]
+        r2 += v2[k + 2]
+        r3 += v2[k + 3]
+    for k in range(4 * m, v0.size):
+        p0 += v0[k]
+        q0 += v1[k]
+        r0 += v2[k]
+    return (p0 + p1) + (p2 + p3), (q0 + q1) + (q2 + q3), (r0 + r1) + (r2 + r3)
 
 
 # inline='always' (numba IR inlining into caputo_step): the call kept ~25 ns of reference
@@ -235,13 +265,21 @@ def _fast_l1_step(params, state, x, out, nch):
         out[j] = r
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True)
 def _dot_backward(d, hist, n):
-    """sum_{k=1}^{n-1} d[k] hist[n-k]."""
-    s = 0.0
-    for k in range(1, n):
-        s += d[k] * hist[n - k]
-    return s
+    """sum_{k=1}^{n-1} d[k] hist[n-k] (four lanes, see _fast_l1_history)."""
+    s0 = s1 = s2 = s3 = 0.0
+    k = 1
+    while k + 4 <= n:
+        s0 += d[k] * hist[n - k]
+        s1 += d[k + 1] * hist[n - k - 1]
+        s2 += d[k + 2] * hist[n - k - 2]
+        s3 += d[k + 3] * hist[n - k - 3]
+        k += 4
+    while k < n:
+        s0 += d[k] * hist[n - k]
+        k += 1
+    return (s0 + s1) + (s2 + s3)
 
 
 @njit(cache=True)
@@ -257,15 +295,26 @@ def _l1_step(params, state, x, out, nch, n):
         out[c] = c_loc * (y - _dot_backward(d, hist, n))
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, inline="always")
+def _dot_lanes(g, ring, k, stop, offset):
+    """sum over k <= j < stop of g[j] ring[offset - j] (four lanes, see _fast_l1_history)."""
+    s0 = s1 = s2 = s3 = 0.0
+    while k + 4 <= stop:
+        s0 += g[k] * ring[offset - k]
+        s1 += g[k + 1] * ring[offset - k - 1]
+        s2 += g[k + 2] * ring[offset - k - 2]
+        s3 += g[k + 3] * ring[offset - k - 3]
+        k += 4
+    while k < stop:
+        s0 += g[k] * ring[offset - k]
+        k += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True)
 def _gl_sum(g, ring, idx, kmax, length):
-    s = 0.0
     top = min(idx, kmax)
-    for k in range(top + 1):
-        s += g[k] * ring[idx - k]
-    for k in range(idx + 1, kmax + 1):
-        s += g[k] * ring[length + idx - k]
-    return s
+    return _dot_lanes(g, ring, 0, top + 1, idx) + _dot_lanes(g, ring, idx + 1, kmax + 1, length + idx)
 
 
 @njit(cache=True)
