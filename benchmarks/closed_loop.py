@@ -300,53 +300,64 @@ main()
 
 
 def batch(quick: bool) -> list[Row]:
-    """Runs per second of simulate_many (paper-case2, 10 s, 1 sub-step) on 1 and 2 processes."""
+    """Runs per second of simulate_many (paper-case2, 10 s, 1 sub-step) in this process and on
+    1 and 2 processes: both pools open and warm, then rounds of the three side by side (rates:
+    medians over the rounds; the 2/1 ratio: median of the ratios within a round); then the
+    10,000 runs on the 2 processes."""
     try:
         from cdprlab.batch import simulate_many
     except ImportError:
         simulate_many = None
-    n = 40 if quick else 200
+    n = 40 if quick else 120
+    rounds = 1 if quick else 5
     exp = load_experiment("paper-case2")
-    rows: list[Row] = []
-    rates: dict[int, float] = {}
-    dt_10k = float("nan")
 
     def timed(fn: Callable[[], Any]) -> float:
         start = time.perf_counter()
         fn()
         return time.perf_counter() - start
 
-    for workers in (0, 1, 2):
-        if simulate_many is None:
-            if workers == 0:
-                continue
-            with ProcessPoolExecutor(workers) as pool:
-                list(pool.map(simulate, [exp] * (2 * workers)))  # warm the workers
-                dt = timed(lambda pool=pool: list(pool.map(simulate, [exp] * n)))
-            label = f"ProcessPoolExecutor over simulate, {workers} process(es)"
-        elif workers == 0:
-            simulate_many(exp, [{}] * 4)
-            dt = timed(lambda: simulate_many(exp, [{}] * n))
-            label = "simulate_many, in this process (default executor)"
-        else:
-            with ProcessPoolExecutor(workers) as pool:
-                simulate_many(exp, [{}] * (2 * workers), executor=pool)  # warm the workers
-                dt = timed(lambda pool=pool: simulate_many(exp, [{}] * n, executor=pool))
-                if workers == 2 and simulate_many is not None and not quick:
-                    # the target itself, measured: 10,000 runs (seeds spawned, metrics returned)
-                    dt_10k = timed(lambda pool=pool: simulate_many(exp, [{}] * 10000, executor=pool))
-            label = f"simulate_many, ProcessPoolExecutor({workers})"
-        rates[workers] = n / dt
-        rows.append(row("batch", label, n / dt, "runs/s", runs=n))
-    if 1 in rates and 2 in rates:
-        speedup = rates[2] / rates[1]
-        rows.append(row("batch", "2 processes / 1 process", speedup, "ratio", ">= 1.8", speedup >= 1.8))
-        if quick:
-            label, seconds = "10,000 runs on 2 processes (extrapolated from the rate above)", 10000 / rates[2]
-        else:
-            label, seconds = "10,000 runs on 2 processes (measured)", dt_10k
-        rows.append(row("batch", label, seconds, "s", "< 60", seconds < 60))
+    def runs(count: int, pool: Any) -> Callable[[], Any]:
+        if simulate_many is None:  # an older cdprlab: map simulate over the pool
+            return lambda: list((pool or SerialPool()).map(simulate, [exp] * count))
+        return lambda: simulate_many(exp, [{}] * count, executor=pool)
+
+    rows: list[Row] = []
+    dt_10k = float("nan")
+    with ProcessPoolExecutor(1) as one, ProcessPoolExecutor(2) as two:
+        pools = {0: None, 1: one, 2: two}
+        for workers, pool in pools.items():
+            runs(2 * max(workers, 1), pool)()  # warm: import, cache load, workspace check
+        times: dict[int, list[float]] = {w: [] for w in pools}
+        for _ in range(rounds):
+            for workers, pool in pools.items():
+                times[workers].append(timed(runs(n, pool)))
+        if not quick:  # the target itself, measured: 10,000 runs (seeds spawned, metrics returned)
+            dt_10k = timed(runs(10000, two))
+    rates = {w: n / _median(ts) for w, ts in times.items()}
+    for workers, rate in rates.items():
+        where = "in this process (default executor)" if workers == 0 else f"ProcessPoolExecutor({workers})"
+        rows.append(row("batch", f"simulate_many, {where}", rate, "runs/s", runs=n, rounds=rounds))
+    # the ratio within each round (the two pools measured one after the other), then the median:
+    # the speed of this shared machine's cores drifts by tens of percent over seconds
+    per_round = [t1 / t2 for t1, t2 in zip(times[1], times[2], strict=True)]
+    speedup = _median(per_round)
+    rows.append(
+        row("batch", "2 processes / 1 process", speedup, "ratio", ">= 1.8", speedup >= 1.8, per_round=per_round)
+    )
+    if quick:
+        label, seconds = "10,000 runs on 2 processes (extrapolated from the rate above)", 10000 / rates[2]
+    else:
+        label, seconds = "10,000 runs on 2 processes (measured)", dt_10k
+    rows.append(row("batch", label, seconds, "s", "< 60", seconds < 60))
     return rows
+
+
+class SerialPool:
+    """map() in this process (the in-process rate of an older cdprlab without simulate_many)."""
+
+    def map(self, fn: Callable[[Any], Any], items: list[Any]) -> list[Any]:
+        return [fn(x) for x in items]
 
 
 def caputo_kernel(quick: bool) -> list[Row]:
