@@ -154,7 +154,7 @@ def hull_equations(points) -> np.ndarray:
     """
     pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, float)})
 
-    def chain(seq):
+    def chain(seq: list[tuple[float, float]]) -> list[tuple[float, float]]:
         out: list[tuple[float, float]] = []
         for p in seq:
             while len(out) >= 2:
