@@ -175,3 +175,26 @@ def test_a_folder_left_by_a_kill_at_creation_is_reused(tmp_path):
     (other / "notes.txt").write_text("mine")
     with pytest.raises(ConfigError, match="holds no study"):
         ChunkStore.open(other, study)
+
+
+def test_a_folder_computed_by_other_code_is_not_resumed(tmp_path):
+    """The chunks of a resumed study must come from one version of the code."""
+    import json
+
+    from cdprlab.studies.store import ChunkStore, code_fingerprint
+
+    study = load_study(
+        write(tmp_path, '[distributions]\n"uncertainty.mass_scale" = { dist = "uniform", low = 0.9, high = 1.1 }\n')
+    )
+    out = tmp_path / "out"
+    ChunkStore.open(out, study)
+    marker = out / "study.json"
+    assert json.loads(marker.read_text())["code"] == code_fingerprint()
+    ChunkStore.open(out, study)  # same study, same code: resumed
+    stored = json.loads(marker.read_text())
+    stored["code"] = "0" * 64  # as if another version of cdprlab had computed the chunks
+    marker.write_text(json.dumps(stored))
+    with pytest.raises(ConfigError, match="computed by other code"):
+        ChunkStore.open(out, study)
+    ChunkStore.open(out, study, fresh=True)  # --fresh recomputes
+    assert json.loads(marker.read_text())["code"] == code_fingerprint()

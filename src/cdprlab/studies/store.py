@@ -2,7 +2,8 @@
 
 Layout of an output folder::
 
-    OUT/study.json        fingerprint of the study (study file + resolved base experiment)
+    OUT/study.json        fingerprint of the study (study file + resolved base experiment) and of
+                          the code that computes the runs (cdprlab's sources, numpy/scipy/numba)
     OUT/study.toml        the study file as it was run
     OUT/chunks/NAME.parquet   one file per finished chunk (tmp file + os.replace)
     OUT/report/           the products, written atomically when every chunk is on disk
@@ -10,11 +11,14 @@ Layout of an output folder::
 A chunk file exists whole or not at all, so a study killed at any moment (even SIGKILL)
 and started again finds exactly the chunks that finished and runs only the others: no run
 is lost and none is done twice. A different study against an existing folder is refused
-unless ``fresh`` is given.
+unless ``fresh`` is given, and so is a folder whose chunks other code computed (a resumed table
+must not mix results of two versions of the model).
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import os
 import shutil
@@ -28,6 +32,21 @@ import cdprlab
 from cdprlab.errors import ConfigError
 
 MARKER = "study.json"
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """SHA-256 of the code behind a run's numbers: every .py and .toml file of the cdprlab
+    package (sources and presets) and the versions of numpy, scipy and numba."""
+    import numba
+    import numpy
+    import scipy
+
+    root = Path(cdprlab.__file__).resolve().parent
+    digest = hashlib.sha256(f"{numpy.__version__} {scipy.__version__} {numba.__version__}".encode())
+    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
 
 
 class ChunkStore:
@@ -59,6 +78,15 @@ class ChunkStore:
                         f"({stored.get('name', '?')!r} from {stored.get('source', '?')}, changed since); "
                         "use --fresh to discard them, or choose another --out",
                     )
+            elif stored.get("code") != code_fingerprint() and not fresh:
+                raise ConfigError(
+                    study.source,
+                    "",
+                    f"the results in {folder} were computed by other code (cdprlab "
+                    f"{stored.get('cdprlab_version', '?')}, code {str(stored.get('code', 'not recorded'))[:12]}; "
+                    f"this is {cdprlab.__version__}, code {code_fingerprint()[:12]}): a resumed table would mix "
+                    "the two; use --fresh to compute them again, or choose another --out",
+                )
             if fresh:
                 for name in ("chunks", "report"):
                     shutil.rmtree(folder / name, ignore_errors=True)
@@ -80,6 +108,7 @@ class ChunkStore:
                 "kind": study.kind,
                 "source": study.source,
                 "cdprlab_version": cdprlab.__version__,
+                "code": code_fingerprint(),
             }
             write_atomic(marker, json.dumps(info, indent=2) + "\n")
             try:
