@@ -265,36 +265,6 @@ def _fast_l1_step(params, state, x, out, nch):
         out[j] = r
 
 
-@njit(cache=True)
-def _dot_backward(d, hist, n):
-    """sum_{k=1}^{n-1} d[k] hist[n-k] (four lanes, see _fast_l1_history)."""
-    s0 = s1 = s2 = s3 = 0.0
-    k = 1
-    while k + 4 <= n:
-        s0 += d[k] * hist[n - k]
-        s1 += d[k + 1] * hist[n - k - 1]
-        s2 += d[k + 2] * hist[n - k - 2]
-        s3 += d[k + 3] * hist[n - k - 3]
-        k += 4
-    while k < n:
-        s0 += d[k] * hist[n - k]
-        k += 1
-    return (s0 + s1) + (s2 + s3)
-
-
-@njit(cache=True)
-def _l1_step(params, state, x, out, nch, n):
-    cap = int(params[P_SIZE])  # history length per channel = horizon + 1
-    c_loc = params[P_C0]
-    d = _view(params, HDR, cap)
-    hs = 1 + nch
-    for c in range(nch):
-        hist = _view(state, hs + c * cap, cap)
-        y = x[c] - state[1 + c]
-        hist[n] = y
-        out[c] = c_loc * (y - _dot_backward(d, hist, n))
-
-
 @njit(cache=True, inline="always")
 def _dot_lanes(g, ring, k, stop, offset):
     """sum over k <= j < stop of g[j] ring[offset - j] (four lanes, see _fast_l1_history)."""
@@ -309,6 +279,25 @@ def _dot_lanes(g, ring, k, stop, offset):
         s0 += g[k] * ring[offset - k]
         k += 1
     return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True)
+def _dot_backward(d, hist, n):
+    """sum_{k=1}^{n-1} d[k] hist[n-k]."""
+    return _dot_lanes(d, hist, 1, n, n)
+
+
+@njit(cache=True)
+def _l1_step(params, state, x, out, nch, n):
+    cap = int(params[P_SIZE])  # history length per channel = horizon + 1
+    c_loc = params[P_C0]
+    d = _view(params, HDR, cap)
+    hs = 1 + nch
+    for c in range(nch):
+        hist = _view(state, hs + c * cap, cap)
+        y = x[c] - state[1 + c]
+        hist[n] = y
+        out[c] = c_loc * (y - _dot_backward(d, hist, n))
 
 
 @njit(cache=True)
