@@ -114,6 +114,9 @@ def test_exponentials_cached_on_disk_equal_a_fresh_build(tmp_path, monkeypatch):
     assert len(list(tmp_path.glob("soe-*.npz"))) == 1  # another key would be another file
     written.write_bytes(b"not an npz file")
     np.testing.assert_array_equal(load(0.37, 1000, 1e-8).nodes, fresh.nodes)
+    with np.load(written) as data:  # readable, but the weights are wrong
+        np.savez(written, nodes=data["nodes"], weights=1.01 * data["weights"], meta=data["meta"])
+    np.testing.assert_array_equal(load(0.37, 1000, 1e-8).weights, fresh.weights)
     monkeypatch.setenv("CDPRLAB_CACHE_DIR", str(tmp_path / "file-not-dir"))
     (tmp_path / "file-not-dir").write_text("")
     np.testing.assert_array_equal(load(0.37, 1000, 1e-8).weights, fresh.weights)

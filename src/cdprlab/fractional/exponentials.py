@@ -159,7 +159,7 @@ def _build(alpha: float, horizon: int, tol: float, c0: float, m: int, h: float) 
 def soe_kernel(alpha: float, horizon: int, tol: float) -> SumOfExponentials:
     """Build (and verify) the exponentials for ``0 < alpha < 1`` on ``tau in [1, horizon]``.
 
-    Cached per ``(alpha, horizon, tol)`` in the process and on disk (:func:`_disk_file`: the
+    Cached per ``(alpha, horizon, tol)`` in the process and on disk (:func:`_disk_files`: the
     next process loads the set in ~0.1 ms instead of importing scipy.special and building it,
     as numba's cache does for the kernels). Raises ``ValueError`` unless ``0 < alpha < 1``,
     ``horizon >= 1`` and ``1e-14 <= tol < 1``.
@@ -218,6 +218,9 @@ def _load(path: Path, alpha: float, horizon: int, tol: float) -> SumOfExponentia
     except (OSError, KeyError, ValueError, EOFError):  # absent, unreadable or damaged: build again
         return None
     if nodes.shape != weights.shape or meta.shape != (4,) or not (np.isfinite(meta).all() and meta[0] <= tol):
+        return None
+    # a damaged but readable file must not pass: check the set on the coarse grid (~0.3 ms)
+    if not relative_error(nodes, weights, alpha, tau_grid(horizon)[::8]) <= tol:
         return None
     return SumOfExponentials(
         alpha=alpha,
