@@ -192,28 +192,7 @@ def _fast_l1_history3(decay, a, b, v0, v1, v2, y20, y10, y21, y11, y22, y12):
         v0[k] = d * v0[k] + ak * y20 + bk * y10
         v1[k] = d * v1[k] + ak * y21 + bk * y11
         v2[k] = d * v2[k] + ak * y22 + bk * y12
-    # the three lane sums in one loop: 12 independent chains instead of 3 x 4 one after another
-    p0 = p1 = p2 = p3 = q0 = q1 = q2 = q3 = r0 = r1 = r2 = r3 = 0.0
-    m = v0.size // 4
-    for j in range(m):
-        k = 4 * j
-        p0 += v0[k]
-        p1 += v0[k + 1]
-        p2 += v0[k + 2]
-        p3 += v0[k + 3]
-        q0 += v1[k]
-        q1 += v1[k + 1]
-        q2 += v1[k + 2]
-        q3 += v1[k + 3]
-        r0 += v2[k]
-        r1 += v2[k + 1]
-        r2 += v2[k + 2]
-        r3 += v2[k + 3]
-    for k in range(4 * m, v0.size):
-        p0 += v0[k]
-        q0 += v1[k]
-        r0 += v2[k]
-    return (p0 + p1) + (p2 + p3), (q0 + q1) + (q2 + q3), (r0 + r1) + (r2 + r3)
+    return _sum_lanes(v0), _sum_lanes(v1), _sum_lanes(v2)
 
 
 # inline='always' (numba IR inlining into caputo_step): the call kept ~25 ns of reference
