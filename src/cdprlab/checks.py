@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit
 
 from cdprlab.control import FractionalSMC, parse_gain
+from cdprlab.control.base import model_jacobian
 from cdprlab.dynamics import forward_dynamics, plant_rhs
 
 
@@ -15,9 +16,9 @@ def _controller_jacobians(exp):
     """(X, Xdot) -> (J, dJ/dt) of the controller's nominal model: the paper's constant J at the
     nominal pose with dJ/dt = 0, or the full J(X) (``controller.jacobian``)."""
     nominal = exp.robot
-    if getattr(exp.controller, "jacobian", "constant") != "constant":
+    constant, J0 = model_jacobian(exp.controller, nominal)
+    if not constant:
         return lambda X, Xd: (nominal.jacobian(X), nominal.jacobian_rate(X, Xd))
-    J0 = nominal.jacobian(np.asarray(getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)), float))
     Jd0 = np.zeros_like(J0)
     return lambda X, Xd: (J0, Jd0)
 
@@ -80,8 +81,7 @@ def observed_uncertainty(result) -> dict[str, float]:
     nominal, true = exp.robot, exp.true_robot
     geom_t, dyn_t = true.packed()
     geom_n, dyn_n = nominal.packed()
-    constant = getattr(exp.controller, "jacobian", "constant") == "constant"
-    J0 = np.ascontiguousarray(nominal.jacobian(np.asarray(getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)))))
+    constant, J0 = model_jacobian(exp.controller, nominal)
     worst = np.zeros(3)
     _observed_delta(
         result.X, result.Xdot, result.u, result.disturbance, geom_t, dyn_t, geom_n, dyn_n, constant, J0, worst

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numba import njit, typeof
 
+from cdprlab.control.base import model_jacobian
 from cdprlab.control.kernels import controller_step
 from cdprlab.disturbance import compile_disturbance, disturbance_wrench
 from cdprlab.dynamics import (
@@ -528,9 +529,7 @@ def simulate(experiment: Experiment) -> Result:
     geom_t, dyn_t = true.packed()
     geom_n, dyn_n = nominal.packed()
     ctrl = exp.controller.build(nominal, X0, dt, n)
-    jac = getattr(exp.controller, "jacobian", "constant")
-    pose = getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0))
-    J0 = np.ascontiguousarray(nominal.jacobian(np.asarray(pose, float)))
+    constant_J, J0 = model_jacobian(exp.controller, nominal)
     traj_code, traj_params, traj_table = compile_trajectory(exp.trajectory, sim.duration, dt)
     seeds = np.random.SeedSequence(sim.seed).spawn(2)
     dist = compile_disturbance(exp.disturbance, sim.duration, seeds[0])
@@ -573,7 +572,7 @@ def simulate(experiment: Experiment) -> Result:
     hi = nominal.tension_max
     args = (
         n, dt, sim.substeps, sim.record_every,
-        geom_t, dyn_t, geom_n, dyn_n, J0, jac == "constant",
+        geom_t, dyn_t, geom_n, dyn_n, J0, constant_J,
         traj_code, traj_params, traj_table,
         dist.sines, dist.steps, dist.table, dist.table_dt,
         ctrl.code, ctrl.params, ctrl.state,

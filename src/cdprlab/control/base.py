@@ -36,6 +36,15 @@ class NominalModel:
         return geom, dyn, J0, 1 if self.jacobian == "constant" else 0
 
 
+def model_jacobian(controller, robot: Robot) -> tuple[bool, np.ndarray]:
+    """(constant, J0) of a controller's nominal model: whether it uses the paper's constant J
+    (``jacobian = "constant"``, dJ/dt = 0; controllers without the setting do), and J of
+    ``robot`` at its ``nominal_pose`` (C-contiguous; used only when constant)."""
+    constant = getattr(controller, "jacobian", "constant") == "constant"
+    pose = np.asarray(getattr(controller, "nominal_pose", (0.0, 0.0, 0.0)), float)
+    return constant, np.ascontiguousarray(robot.jacobian(pose))
+
+
 @dataclass
 class ControllerKernel:
     """Arrays a compiled controller step works on (fresh for each run)."""
