@@ -1,11 +1,13 @@
-"""Benchmark of cdprlab.sensing: forward kinematics per solve, warm-started along a path and cold.
+"""Benchmark of cdprlab.sensing: forward kinematics per solve, warm-started along a path and cold, and
+differential FK (X += J^+ dl with a least-squares correction every N samples) per sample beside it.
 
 The path: IPAnema 3 (cdpyr's measured geometry) on a helix of radius 0.5 m, 0.2 m rise per turn,
 period 5 s, with a 0.1 rad roll oscillation, sampled at 1 kHz (the warm start is the previous
 sample's pose, as in the loop); planar: the paper robot on its 0.2 m circle. Lengths are exact
 or quantised to one count of a 2^17 counts-per-turn encoder on a 5 cm drum.
 
-Run: ``python -m benchmarks.sensing``.
+Run: ``python -m benchmarks.sensing`` (every row) or ``python -m benchmarks`` (the SUITE rows: FK cost,
+differential FK cost, stepping API cost).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from cdprlab.robot import load_robot
-from cdprlab.sensing import fk_solve, fk_work, intersection_guess
+from cdprlab.sensing import differential_fk_step, fk_solve, fk_work, intersection_guess
 
 IPANEMA3 = load_robot("ipanema3").geometry
 STEP = 2 * np.pi * 0.05 / 2**17
@@ -57,8 +59,9 @@ def _lengths(geom: np.ndarray, X: np.ndarray) -> np.ndarray:
 
 # not cached: numba does not invalidate a cached caller when a kernel it calls changes
 @njit
-def _track(geom, L, X0, cold, work, poses, iters):
-    """Solve every row of L warm-started from the previous solution (or cold); returns max rms residual."""
+def _track(geom, L, X0, cold, every, work, poses, iters):
+    """Solve every row of L warm-started from the previous solution (or cold); with every > 0, differential
+    FK from the previous estimate and the least-squares solve only every ``every`` rows; returns max rms residual."""
     X = X0.copy()
     worst = 0.0
     for k in range(L.shape[0]):
@@ -66,15 +69,23 @@ def _track(geom, L, X0, cold, work, poses, iters):
             for c in range(X.shape[0]):
                 X[c] = X0[c]
             intersection_guess(geom, L[k], X)
-        status, it, res = fk_solve(geom, L[k], X, 1e-12, 100, work)
+        solve = True
+        if every > 0 and k > 0:
+            moved = differential_fk_step(geom, L[k - 1], L[k], X, work)
+            solve = k % every == 0 or not moved
+        it = 0
+        if solve:
+            status, it, res = fk_solve(geom, L[k], X, 1e-12, 100, work)
+            worst = max(worst, res)
         iters[k] = it
-        worst = max(worst, res)
         for c in range(X.shape[0]):
             poses[k, c] = X[c]
     return worst
 
 
-def _case(geom: np.ndarray, path: np.ndarray, quantised: bool, cold: bool, repeats: int) -> dict[str, Any]:
+def _case(
+    geom: np.ndarray, path: np.ndarray, quantised: bool, cold: bool, repeats: int, every: int = 0
+) -> dict[str, Any]:
     L = np.array([_lengths(geom, X) for X in path])
     if quantised:
         L = STEP * (np.floor(L / STEP) + 0.5)
@@ -85,11 +96,11 @@ def _case(geom: np.ndarray, path: np.ndarray, quantised: bool, cold: bool, repea
     X0 = path[0].copy()
     if cold and geom.shape[1] == 6:
         X0[3:] = (1.0, 0.0, 0.0, 0.0)
-    _track(geom, L[:2], X0, cold, work, poses[:2], iters[:2])  # compile / load
+    _track(geom, L[:2], X0, cold, every, work, poses[:2], iters[:2])  # compile / load
     times = []
     for _ in range(repeats):
         t = time.perf_counter()
-        _track(geom, L, X0, cold, work, poses, iters)
+        _track(geom, L, X0, cold, every, work, poses, iters)
         times.append((time.perf_counter() - t) / path.shape[0])
     err = np.max(np.abs(poses[:, :3] - path[:, :3]))
     return {
@@ -112,16 +123,44 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
     for name, geom, path in cases:
         for quantised in (False, True):
             for cold in (False, True):
-                row = {"robot": name, "lengths": "2^17 counts" if quantised else "exact"}
+                row = {"robot": name, "lengths": "2^17 counts" if quantised else "exact", "fk": "full"}
                 row["start"] = "cold (intersection)" if cold else "warm (previous pose)"
                 row.update(_case(geom, path, quantised, cold, repeats))
                 rows.append(row)
+        for every in DIFFERENTIAL_EVERY:
+            row = {"robot": name, "lengths": "2^17 counts", "fk": f"differential, least squares every {every}"}
+            row["start"] = "warm (previous pose)"
+            row.update(_case(geom, path, True, False, repeats, every))
+            rows.append(row)
     return rows
 
 
-if __name__ == "__main__":
-    for r in run():
-        print(r)
+DIFFERENTIAL_EVERY = (1, 10, 100)
+
+
+def fk_cost(quick: bool = False) -> list[dict[str, Any]]:
+    """The suite rows of :func:`run`: time per sample (warm, cold, differential) and the mean iterations."""
+    out = []
+    for r in run(quick):
+        start = "cold" if r["start"].startswith("cold") else "warm"
+        fk = (
+            "full FK"
+            if r["fk"] == "full"
+            else r["fk"].replace("differential, least squares every ", "differential, LS every ")
+        )
+        label = f"{r['robot'].split(' ')[0]}, {r['lengths']} lengths, {fk}, {start}"
+        spatial_warm = r["robot"].startswith("ipanema3") and r["fk"] == "full" and r["start"].startswith("warm")
+        out.append(
+            {
+                "group": "forward kinematics",
+                "name": f"{label} ({r['iterations_mean']:.2f} LM iter., error <= {r['max_position_error_m']:.2g} m)",
+                "value": r["us_per_solve"],
+                "unit": "us/sample",
+                "target": "< 10" if spatial_warm else "",
+                "meets": (r["us_per_solve"] < 10.0) if spatial_warm else None,
+            }
+        )
+    return out
 
 
 def stepping_cost(quick: bool = False) -> list[dict[str, Any]]:
@@ -186,4 +225,22 @@ def _noop(t, meas, state):
     return 0, 0.0
 
 
-SUITE = [stepping_cost]
+SUITE = [fk_cost, stepping_cost]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the suite rows as the benchmark table (``--quick``: fewer samples and repeats)."""
+    import argparse
+
+    from benchmarks.__main__ import text_table
+
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.sensing", description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer samples and repeats")
+    args = parser.parse_args(argv)
+    rows = [row for bench in SUITE for row in bench(args.quick)]
+    print(text_table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -362,6 +362,64 @@ def forward_kinematics(geom, lengths, guess=None, tol: float = 1e-13, max_iter: 
     return FKResult(X, float(residual), int(iterations), status == FK_CONVERGED, FK_STATUS[status])
 
 
+@njit(cache=True, error_model="numpy")
+def differential_fk_step(geom, lengths_prev, lengths, X, work):
+    """One step of differential forward kinematics, in place on X: X <- X (+) J^+(X) (l_k - l_(k-1)).
+
+    The twist X' = J^+ L' integrated over one sample by forward Euler with the length increment of
+    the encoders (J^+ = (J^T J)^-1 J^T, least squares for m > n), J = dL/dX at the previous pose X
+    (rotation increments in the base frame, as :func:`fk_solve`). ``work``: scratch from
+    :func:`fk_work`. Returns False (X unchanged) when J^T J is singular. Its error is local:
+    O(|dl|^2 / L) per step, so it drifts, and a periodic :func:`fk_solve` corrects it
+    (docs/sensing.md, "Differential forward kinematics").
+    """
+    m = geom.shape[0]
+    n = 3 if geom.shape[1] == 4 else 6
+    p = X.shape[0]
+    off = 0
+    ones = work[off : off + m]
+    off += m
+    res = work[off : off + m]
+    off += m
+    G = work[off : off + m * n].reshape((m, n))
+    off += m * n + m * n
+    A = work[off : off + n * n].reshape((n, n))
+    off += 2 * n * n
+    g = work[off : off + n]
+    off += n
+    step = work[off : off + n]
+    off += n
+    Xt = work[off : off + p]
+    off += p
+    R = work[off : off + 9].reshape((3, 3))
+    off += 9
+    tmp = work[off : off + 8]
+    for i in range(m):
+        ones[i] = 1.0
+    # at unit lengths the residual's Jacobian rows are d_i = p + R b_i - a_i and r_i = (|d_i|^2 - 1) / 2
+    _fk_residual(geom, ones, X, R, res, G)
+    for i in range(m):
+        inv = 1.0 / np.sqrt(1.0 + 2.0 * res[i])
+        for a in range(n):
+            G[i, a] *= inv  # row i of J: d_i^T / L_i (the unit vector, and its moment for rotations)
+    for a in range(n):
+        s = 0.0
+        for i in range(m):
+            s += G[i, a] * (lengths[i] - lengths_prev[i])
+        g[a] = s
+        for b in range(n):
+            s = 0.0
+            for i in range(m):
+                s += G[i, a] * G[i, b]
+            A[a, b] = s
+    if not _cholesky_solve(A, g, n, step):
+        return False
+    _apply_step(X, step, n, Xt, tmp)
+    for c in range(p):
+        X[c] = Xt[c]
+    return True
+
+
 def differential_fk(J: np.ndarray, Ldot) -> np.ndarray:
     """Twist X' = J^+ L' from cable speeds (least squares for m > n); J is (m, n) with L' = J X'."""
     return np.linalg.lstsq(np.asarray(J, float), np.asarray(Ldot, float), rcond=None)[0]

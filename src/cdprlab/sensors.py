@@ -7,8 +7,11 @@ plant state (the true robot's geometry) -> drum angles q = (L - L_home) / r_eff 
 kinematics on the nominal geometry (:func:`cdprlab.sensing.fk_solve`, scratch built once) -> the
 twist by :func:`cdprlab.sensing.velocity_filter`; optionally delivered one sample late. A solve
 that does not converge is recorded as an ``fk-failed`` event and counted; the controller then gets
-the last iterate. Every sample's measured pose, twist and true pose are kept for the estimation
-error metrics. Works for planar (pose 3) and spatial (pose 7) geometries alike.
+the last iterate. With ``fk = "differential"`` the pose between corrections is the previous estimate
+moved by J^+ (l_k - l_(k-1)) (:func:`cdprlab.sensing.differential_fk_step`), and the least-squares solve
+runs only every ``fk_correction_every`` samples (warm-started from that prediction). Every
+sample's measured pose, twist and true pose are kept for the estimation error metrics. Works for
+planar (pose 3) and spatial (pose 7) geometries alike.
 
 Encoder offset: both kinds count from a seeded phase phi_i in [0, 1) count at the start pose. An
 absolute encoder's phase is calibrated (known), so its error is the zero-mean quantisation; a
@@ -33,6 +36,7 @@ from cdprlab.sensing import (
     FK_CONVERGED,
     Encoder,
     _fk_residual,
+    differential_fk_step,
     encoder_counts,
     fk_solve,
     fk_work,
@@ -41,9 +45,10 @@ from cdprlab.sensing import (
 )
 
 SENSING_TYPES = ("true-state", "encoders")
+FK_MODES = ("full", "differential")
 
 # offsets in the parameter vector
-P_CPR, P_PER_COUNT, P_INV_REFF, P_TOL, P_MAX_ITER, P_BETA, P_DT, P_DELAY, P_K = range(9)
+P_CPR, P_PER_COUNT, P_INV_REFF, P_TOL, P_MAX_ITER, P_BETA, P_DT, P_DELAY, P_K, P_FK_MODE, P_EVERY = range(11)
 
 
 @dataclass(frozen=True)
@@ -61,6 +66,12 @@ class Sensing:
     )
     fk_tolerance: float = field(1e-12, check="positive", doc="forward kinematics stops below this step (m, rad)")
     fk_max_iterations: int = field(50, doc="forward kinematics iterations per sample before an fk-failed event")
+    fk: str = field(
+        "full", doc="full (least squares every sample) or differential (X += J^+ dl, least squares every N samples)"
+    )
+    fk_correction_every: int = field(
+        1, doc="differential: samples between least-squares corrections (1 = every sample, as full)"
+    )
     current_estimate: bool = field(False, doc="record tension estimates from the motor currents")
     current_noise: float = field(0.0, check="nonnegative", doc="std of the motor-current tension estimate (N)")
     current_friction_bias: float = field(
@@ -76,6 +87,17 @@ class Sensing:
             raise ConfigError(source, "sensing.counts_per_rev", f"must be an integer >= 1, got {self.counts_per_rev}")
         if self.fk_max_iterations < 1:
             raise ConfigError(source, "sensing.fk_max_iterations", f"must be >= 1, got {self.fk_max_iterations}")
+        if self.fk not in FK_MODES:
+            raise ConfigError(source, "sensing.fk", f"unknown {self.fk!r} (known: {', '.join(FK_MODES)})")
+        every = self.fk_correction_every
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ConfigError(source, "sensing.fk_correction_every", f"must be an integer >= 1, got {every!r}")
+        if self.fk == "full" and every != 1:
+            raise ConfigError(
+                source,
+                "sensing.fk_correction_every",
+                f'applies to fk = "differential" only (fk is "full"), got {every}',
+            )
 
     @property
     def encoder(self) -> Encoder:
@@ -113,7 +135,7 @@ class Sensing:
         # taken as the middle of the count (the best guess without homing to sub-count level)
         lengths_ref = L_home_nom - (phase if self.absolute else 0.5) * per_count
         beta = 1.0 if self.velocity_cutoff == 0.0 else 1.0 - np.exp(-2.0 * np.pi * self.velocity_cutoff * dt)
-        par = np.zeros(9)
+        par = np.zeros(11)
         par[P_CPR] = float(self.counts_per_rev)
         par[P_PER_COUNT] = per_count
         par[P_INV_REFF] = 1.0 / enc.length_per_radian(true_robot.drum_radius)
@@ -122,12 +144,15 @@ class Sensing:
         par[P_BETA] = beta
         par[P_DT] = dt
         par[P_DELAY] = float(self.measurement_delay)
+        par[P_FK_MODE] = float(FK_MODES.index(self.fk))
+        par[P_EVERY] = float(self.fk_correction_every)
         N = n_steps + 1
         data: tuple[Any, ...] = (
             geom_true, geom_nom, par, phase, np.zeros(m), np.zeros(m), lengths_ref, L_home_true,
             np.empty(m), np.ones(m), np.array(guess, float), np.empty(p), np.zeros(n), np.empty(n),
             fk_work(m, n), np.empty((3, 3)), np.empty(m), np.empty((m, n)), np.empty(8), np.empty(p), np.zeros(n),
             np.full((N, p), np.nan), np.full((N, p), np.nan), np.full((N, n), np.nan), np.full((N, 2), np.nan),
+            np.zeros(m),
         )  # fmt: skip
         steps = {"sense": f"{__name__}:sense_encoders", "sensor_init": f"{__name__}:init_encoders"}
         return Built(steps, data, {"history": (21, 22, 23, 24), "per_count": per_count})
@@ -136,8 +161,8 @@ class Sensing:
 # indices of the data tuple
 (
     S_GEOM_TRUE, S_GEOM_NOM, S_PAR, S_PHASE, S_COUNTS, S_COUNTS_REF, S_LREF, S_LHOME, S_L, S_ONES, S_XEST,
-    S_XPREV, S_XDPREV, S_XDNEW, S_WORK, S_R, S_RES, S_G, S_TMP, S_XOUT, S_XDOUT, S_HM, S_HT, S_HV, S_HFK,
-) = range(25)  # fmt: skip
+    S_XPREV, S_XDPREV, S_XDNEW, S_WORK, S_R, S_RES, S_G, S_TMP, S_XOUT, S_XDOUT, S_HM, S_HT, S_HV, S_HFK, S_LPREV,
+) = range(26)  # fmt: skip
 
 
 @njit(**JIT)
@@ -159,7 +184,8 @@ def true_lengths(geom, X, ones, R, res, G, L):
 
 @njit(**JIT)
 def sense_encoders(y, sensor, t, Xm, Xdm, events, counters):
-    """Encoders -> lengths -> warm-started FK -> pose, filtered difference -> twist (module docstring)."""
+    """Encoders -> lengths -> warm-started FK (or differential FK) -> pose, filtered difference -> twist
+    (module docstring)."""
     par = sensor[S_PAR]
     L, Xest, Xprev, Xdprev, Xdnew = sensor[S_L], sensor[S_XEST], sensor[S_XPREV], sensor[S_XDPREV], sensor[S_XDNEW]
     Xout, Xdout = sensor[S_XOUT], sensor[S_XDOUT]
@@ -173,10 +199,21 @@ def sense_encoders(y, sensor, t, Xm, Xdm, events, counters):
     lengths_from_counts(sensor[S_COUNTS], sensor[S_COUNTS_REF], sensor[S_LREF], par[P_PER_COUNT], L)
     for a in range(p):
         Xprev[a] = Xest[a]
-    status, iters, residual = fk_solve(sensor[S_GEOM_NOM], L, Xest, par[P_TOL], int(par[P_MAX_ITER]), sensor[S_WORK])
-    if status != FK_CONVERGED:
-        counters[C_FK_FAILED] += 1
-        event(events, counters, t, FK_FAILED, status, residual)
+    correct = True
+    if par[P_FK_MODE] > 0.0 and k > 0:  # differential: predict; a singular J^T J falls back to the solve
+        moved = differential_fk_step(sensor[S_GEOM_NOM], sensor[S_LPREV], L, Xest, sensor[S_WORK])
+        correct = k % int(par[P_EVERY]) == 0 or not moved
+    iters = 0
+    residual = np.nan  # no least-squares fit on a differential-only sample
+    if correct:
+        status, iters, residual = fk_solve(
+            sensor[S_GEOM_NOM], L, Xest, par[P_TOL], int(par[P_MAX_ITER]), sensor[S_WORK]
+        )
+        if status != FK_CONVERGED:
+            counters[C_FK_FAILED] += 1
+            event(events, counters, t, FK_FAILED, status, residual)
+    for i in range(L.shape[0]):
+        sensor[S_LPREV][i] = L[i]
     if k == 0:
         for a in range(n):
             Xdnew[a] = 0.0  # the platform starts at rest and the controller knows it
