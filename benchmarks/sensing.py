@@ -225,7 +225,86 @@ def _noop(t, meas, state):
     return 0, 0.0
 
 
-SUITE = [fk_cost, stepping_cost]
+def _rotation_error(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """Base-frame rotation vector of q_X q_Y^* (small angles: 2 sign(w) v)."""
+    w1, v1, w2, v2 = X[3], X[4:], Y[3], -Y[4:]
+    w = w1 * w2 - v1 @ v2
+    v = w1 * v2 + w2 * v1 + np.cross(v1, v2)
+    return 2.0 * np.sign(w) * v
+
+
+def fk_accuracy(quick: bool = False) -> list[dict[str, Any]]:
+    """FK of quantised lengths against the first-order prediction J^+ (l_q - L), on random static-workspace poses.
+
+    Lengths rounded to the centre of one count of a 2^17 counts-per-turn encoder on a 5 cm drum (2.4 um). Per
+    robot: the RMS position error of the FK pose (measured), the RMS of J^+ (l_q - L) (predicted, J the robot's
+    analytic Jacobian) and the statistical value step / sqrt(12) ||J^+_pos||_F (rms over poses, uniform
+    independent rounding errors), and the largest |measured - predicted| relative to the largest prediction.
+    """
+    from cdprlab.sensing import forward_kinematics
+    from cdprlab.workspace.grid import Analysis, margins
+
+    count = 300 if quick else 1000
+    rng = np.random.default_rng(7)
+    boxes = {
+        "paper": ((-0.5, -0.5, -0.3), (0.5, 0.5, 0.3)),
+        "planar-8": ((-0.5, -0.5, -0.3), (0.5, 0.5, 0.3)),
+        "ipanema3": ((-3, -2.5, 0.4), (3, 2.5, 2.0)),
+        "cogiro": ((-5, -3.5, 0.5), (5, 3.5, 3.0)),
+    }
+    rows = []
+    for name, (low, high) in boxes.items():
+        robot = load_robot(name)
+        geom = robot.geometry
+        if geom.shape[1] == 4:
+            poses = rng.uniform(low, high, (2 * count, 3))
+        else:
+            p = rng.uniform(low, high, (2 * count, 3))
+            v = rng.uniform(-1, 1, (2 * count, 3)) * 0.35 / np.sqrt(3)
+            a = np.linalg.norm(v, axis=1, keepdims=True)
+            poses = np.hstack([p, np.cos(a / 2), np.sin(a / 2) * v / a])
+        poses = poses[margins(robot, Analysis("static"), poses)["inside"]][:count]
+        npos = 2 if geom.shape[1] == 4 else 3
+        measured, predicted, statistical = [], [], []
+        for X in poses:
+            L = _lengths(geom, X)
+            Lq = STEP * (np.floor(L / STEP) + 0.5)
+            fk = forward_kinematics(geom, Lq, guess=X)
+            got = fk.pose - X if npos == 2 else np.concatenate([fk.pose[:3] - X[:3], _rotation_error(fk.pose, X)])
+            P = np.linalg.pinv(robot.jacobian(X))
+            measured.append(got)
+            predicted.append(P @ (Lq - L))
+            statistical.append(STEP**2 / 12.0 * np.sum(P[:npos] ** 2))
+        e, q = np.array(measured), np.array(predicted)
+        rms_e = float(np.sqrt(np.mean(np.sum(e[:, :npos] ** 2, axis=1))))
+        rms_q = float(np.sqrt(np.mean(np.sum(q[:, :npos] ** 2, axis=1))))
+        rms_s = float(np.sqrt(np.mean(statistical)))
+        gap = float(np.max(np.abs(e - q)) / np.max(np.abs(q)))
+        rows.append(
+            {
+                "group": "FK accuracy, 2^17-count lengths",
+                "name": f"{name}: RMS position error over {len(poses)} workspace poses (first-order J^+ (l_q - L): "
+                f"{rms_q * 1e6:.4g} um; statistical step/sqrt(12) ||J^+||_F: {rms_s * 1e6:.3g} um)",
+                "value": rms_e * 1e6,
+                "unit": "um",
+                "target": "",
+                "meets": None,
+            }
+        )
+        rows.append(
+            {
+                "group": "FK accuracy, 2^17-count lengths",
+                "name": f"{name}: max |measured - first-order prediction| / max |prediction| (pose error)",
+                "value": gap,
+                "unit": "",
+                "target": "< 1e-3",
+                "meets": gap < 1e-3,
+            }
+        )
+    return rows
+
+
+SUITE = [fk_cost, fk_accuracy, stepping_cost]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -62,27 +62,40 @@ def random_spatial(rng, count, angle=0.35, low=(-3, -2.5, 0.4), high=(3, 2.5, 2.
     return np.hstack([p, q])
 
 
-@pytest.mark.parametrize("geom", [PLANAR, PLANAR8], ids=["paper", "planar-8"])
-def test_planar_round_trip_cold_start(geom):
+def workspace_poses(robot: str, poses: np.ndarray, count: int) -> np.ndarray:
+    """The first ``count`` of ``poses`` inside the robot's static workspace (it holds itself against gravity
+    with tensions inside its bounds; cdprlab.workspace, a separate formulation)."""
+    from cdprlab.workspace.grid import Analysis, margins
+
+    inside = margins(load_robot(robot), Analysis("static"), poses)["inside"]
+    assert inside.sum() >= count, (robot, int(inside.sum()))
+    return poses[inside][:count]
+
+
+@pytest.mark.parametrize(("robot", "geom"), [("paper", PLANAR), ("planar-8", PLANAR8)], ids=["paper", "planar-8"])
+def test_planar_round_trip_cold_and_warm(robot, geom):
     rng = np.random.default_rng(1)
     worst = [0.0, 0.0]
-    for X in random_planar(rng, 1000):
-        fk = forward_kinematics(geom, lengths(geom, X))
-        assert fk.converged, fk.status
-        dp, dr = pose_error(fk.pose, X)
-        worst = [max(worst[0], dp), max(worst[1], dr)]
+    for X in workspace_poses(robot, random_planar(rng, 4000), 3000):
+        L = lengths(geom, X)
+        cold = forward_kinematics(geom, L)
+        warm = forward_kinematics(geom, L, guess=X + rng.normal(0, 0.01, 3))
+        assert cold.converged and warm.converged, (cold.status, warm.status)
+        for fk in (cold, warm):
+            dp, dr = pose_error(fk.pose, X)
+            worst = [max(worst[0], dp), max(worst[1], dr)]
     assert worst[0] < 1e-10 and worst[1] < 1e-10, worst
 
 
 @pytest.mark.parametrize(
-    ("geom", "low", "high"),
-    [(SPATIAL, (-3, -2.5, 0.4), (3, 2.5, 2.0)), (COGIRO, (-5, -3.5, 0.5), (5, 3.5, 3.0))],
+    ("robot", "geom", "low", "high"),
+    [("ipanema3", SPATIAL, (-3, -2.5, 0.4), (3, 2.5, 2.0)), ("cogiro", COGIRO, (-5, -3.5, 0.5), (5, 3.5, 3.0))],
     ids=["ipanema3", "cogiro"],
 )
-def test_spatial_round_trip_cold_and_warm(geom, low, high):
+def test_spatial_round_trip_cold_and_warm(robot, geom, low, high):
     rng = np.random.default_rng(2)
     worst = np.zeros(4)
-    for X in random_spatial(rng, 1000, low=low, high=high):
+    for X in workspace_poses(robot, random_spatial(rng, 3500, low=low, high=high), 3000):
         L = lengths(geom, X)
         cold = forward_kinematics(geom, L)
         guess = X.copy()
@@ -120,12 +133,17 @@ def jacobian(geom: np.ndarray, X: np.ndarray) -> np.ndarray:
     return J
 
 
-@pytest.mark.parametrize("geom", [PLANAR8, SPATIAL], ids=["planar-8", "ipanema3"])
+@pytest.mark.parametrize("geom", [PLANAR, PLANAR8, SPATIAL, COGIRO], ids=["paper", "planar-8", "ipanema3", "cogiro"])
 def test_quantised_lengths_give_the_first_order_pose_error(geom):
     """With lengths rounded to a grid of step q, the FK error is J^+ (l_q - L) to first order."""
     rng = np.random.default_rng(3)
     step = 2 * np.pi * 0.05 / 2**17  # one count of a 17-bit encoder on a 5 cm drum
-    poses = random_planar(rng, 300) if geom.shape[1] == 4 else random_spatial(rng, 300)
+    if geom.shape[1] == 4:
+        poses = random_planar(rng, 300)
+    elif geom is COGIRO:
+        poses = random_spatial(rng, 300, low=(-5, -3.5, 0.5), high=(5, 3.5, 3.0))
+    else:
+        poses = random_spatial(rng, 300)
     measured, predicted = [], []
     for X in poses:
         L = lengths(geom, X)

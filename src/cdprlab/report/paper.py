@@ -90,6 +90,7 @@ class Reproduction:
     conditions: dict[str, dict[str, Any]] = field(default_factory=dict)
     gains: GainSweep | None = None
     orders: AlphaSweep | None = None
+    sensing: list[dict[str, Any]] = field(default_factory=list)  # cdprlab.sensing_comparison.compare rows
     files: dict[str, list[Path]] = field(default_factory=dict)
     started: float = 0.0
     date: str = ""
@@ -149,6 +150,7 @@ def reproduce(
         t_main = progress.add_task("main runs", start=False, total=len(CASES) * len(CONDITIONS))
         t_gain = progress.add_task("gain sweep", start=False, total=n_gain)
         t_alpha = progress.add_task("order sweep", start=False, total=n_alpha)
+        t_sens = progress.add_task("encoders + drives", start=False, total=1)
         t_fig = progress.add_task("figures", start=False, total=7)
         t_anim = progress.add_task("animation", start=False, total=2)
         t_rep = progress.add_task("tables and report", start=False, total=1)
@@ -171,6 +173,13 @@ def reproduce(
         rep.gains = gain_sweep(presets, overrides, lam_f, k_f, workers, _advancer(progress, t_gain))
         progress.start_task(t_alpha)
         rep.orders = alpha_sweep(CASES[-1][1], overrides, alphas, CONDITIONS, workers, _advancer(progress, t_alpha))
+
+        progress.start_task(t_sens)
+        from cdprlab.sensing_comparison import compare  # both cases on encoders and drives (docs/sensing.md)
+
+        labels = [(p, f"{c} (α = {rep.run(k, 'disturbed').alpha:g})") for k, p, c in CASES]
+        rep.sensing = compare(cases=labels, overrides=overrides)
+        progress.advance(t_sens)
 
         progress.start_task(t_fig)
         rep.files["figures"] = _figures(rep, tmp / "figures", _advancer(progress, t_fig))
@@ -298,6 +307,10 @@ def _tables(rep: Reproduction, folder: Path) -> list[Path]:
         rep.gains.write_csv(sweeps / "gain_sweep.csv"),
         rep.orders.write_csv(sweeps / "alpha_sweep.csv"),
     ]
+    if rep.sensing:
+        from cdprlab.report.sensing import write_csv
+
+        files.append(write_csv(rep.sensing, folder / "sensing.csv"))
     cond_path = folder / "conditions.json"
     cond_path.write_text(json.dumps(rep.conditions, indent=2, default=float) + "\n")
     files.append(cond_path)
@@ -474,6 +487,8 @@ def render(rep: Reproduction, folder: Path, out: Path | None = None) -> str:
                 anchor="animation",
             )
         )
+    if rep.sensing:
+        body.append(_sensing_section(rep))
     from cdprlab.report.frequency import frequency_section  # the frequency-domain section (docs/fotf.md)
 
     body.append(frequency_section(rep.run(k2, "disturbed").result.experiment, figs))
@@ -638,3 +653,18 @@ def _assumptions_section(rep: Reproduction) -> str:
         H.table(["item", "value", "source", "reason", "resolved in this run"], rows),
         anchor="assumptions",
     )
+
+
+def _sensing_section(rep: Reproduction) -> str:
+    from cdprlab.report.sensing import section
+    from cdprlab.sensing_comparison import ENCODER_PRESET
+
+    durations = sorted({f"{r.result.experiment.simulation.duration:g}" for r in rep.runs.values()})
+    note = (
+        f"Both cases with disturbance, as in the comparison table, run twice more: on the true state with ideal "
+        f"drives (the presets as they are) and with the [sensing] and [drives] sections of the preset "
+        f"{ENCODER_PRESET} (docs/sensing.md; its values and their sources are in the assumptions table), for "
+        f"{' / '.join(durations)} s each, the same duration as the main runs, with the same overrides. "
+        "python -m cdprlab.sensing_comparison gives the same table for the presets as shipped."
+    )
+    return section(rep.sensing, note)
