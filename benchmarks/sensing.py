@@ -163,23 +163,19 @@ def fk_cost(quick: bool = False) -> list[dict[str, Any]]:
     return out
 
 
-def stepping_cost(quick: bool = False) -> list[dict[str, Any]]:
-    """Cost of one ``ctl.step(t)`` call from Python (paper-case2, FO-SMC, preallocated measurement).
-
-    The plant is not simulated: the measurement is the path's pose at rest, so every call runs the
-    whole control period (reference, nominal model, FO-SMC with its Caputo memory, allocation).
-    """
+def _step_time(preset: str, calls: int, repeats: int) -> tuple[float, Any]:
+    """Median seconds per ``ctl.step(t)`` of ``preset`` from Python, and the last controller."""
     import cdprlab
-    from cdprlab.experiment import load_experiment
+    from cdprlab.experiment import load_experiment, start_pose
 
-    calls = 2000 if quick else 10000
-    exp = load_experiment("paper-case2")
+    exp = load_experiment(preset)
     ctl = cdprlab.controller_for(exp)
-    ctl.measurement[:3] = (0.2, 0.0, 0.0)
+    pose = np.asarray(start_pose(exp), float)
+    ctl.measurement[: pose.size] = pose
     ctl.step(0.0)  # compile / load
     dt = exp.simulation.dt
     times = []
-    for _ in range(3 if quick else 7):
+    for _ in range(repeats):
         fresh = cdprlab.controller_for(exp)  # a new controller: the FO memory starts empty each repeat
         fresh.measurement[:] = ctl.measurement
         step = fresh.step
@@ -187,37 +183,57 @@ def stepping_cost(quick: bool = False) -> list[dict[str, Any]]:
         for k in range(calls):
             step(k * dt)
         times.append((time.perf_counter() - start) / calls)
-    value = 1e6 * float(np.median(times))
+    return float(np.median(times)), ctl
+
+
+def stepping_cost(quick: bool = False) -> list[dict[str, Any]]:
+    """Cost of one ``ctl.step(t)`` call from Python (paper-case2 and ipanema3-helix, FO-SMC, preallocated
+    measurement; the allocated tensions are computed in the same call).
+
+    The plant is not simulated: the measurement is the start pose at rest, so every call runs the
+    whole control period (reference, nominal model, FO-SMC with its Caputo memory, allocation, tensions).
+    """
+    calls = 2000 if quick else 10000
+    repeats = 3 if quick else 7
+    rows = []
+    for preset, what in (("paper-case2", "FO-SMC, 4 cables"), ("ipanema3-helix", "FO-SMC, 8 cables, QP allocation")):
+        seconds, ctl = _step_time(preset, calls, repeats)
+        value = 1e6 * seconds
+        rows.append(
+            {
+                "group": "stepping API",
+                "name": f"ctl.step(t) from Python, {preset} ({what}), {calls} calls",
+                "value": value,
+                "unit": "us/call",
+                "target": "< 20",
+                "meets": value < 20.0,
+            }
+        )
+        if preset == "paper-case2":
+            paper = ctl
     # the same call into a compiled function that does nothing: what unboxing the arguments costs
     from numba import typeof
 
-    noop = _noop.compile((typeof(0.0), typeof(ctl.measurement), typeof(ctl._state)))
-    meas, state = ctl.measurement, ctl._state
+    noop = _noop.compile((typeof(0.0), typeof(paper.measurement), typeof(paper._state)))
+    meas, state, dt = paper.measurement, paper._state, paper.dt
     empty = []
-    for _ in range(3 if quick else 7):
+    for _ in range(repeats):
         start = time.perf_counter()
         for k in range(calls):
             noop(k * dt, meas, state)
         empty.append((time.perf_counter() - start) / calls)
     overhead = 1e6 * float(np.median(empty))
-    return [
+    rows.append(
         {
             "group": "stepping API",
-            "name": f"ctl.step(t) from Python, paper-case2 FO-SMC, {calls} calls",
-            "value": value,
-            "unit": "us/call",
-            "target": "< 20",
-            "meets": value < 20.0,
-        },
-        {
-            "group": "stepping API",
-            "name": "of which: the call of an empty compiled function with the same arguments",
+            "name": "paper-case2: the call of an empty compiled function with the same arguments",
             "value": overhead,
             "unit": "us/call",
             "target": "",
             "meets": None,
-        },
-    ]
+        }
+    )
+    return rows
 
 
 @njit
