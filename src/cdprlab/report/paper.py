@@ -191,7 +191,8 @@ def reproduce(
         progress.advance(t_rep)
     if console is not None:
         console.print(
-            f"[bold]{out}[/bold]: report.html, comparison.csv/.md, figures/ (PNG + PDF), animation, sweeps/, runs/"
+            f"[bold]{out}[/bold]: report.html, comparison.csv/.md, sensing.csv, figures/ (PNG + PDF), animation, "
+            "sweeps/, runs/"
         )
         for name in sorted((out / "figures").glob("*.png")):
             console.print(f"  figure: {name}")
