@@ -38,46 +38,23 @@ import numpy as np
 from numba import njit
 
 from cdprlab.jit import NO_RUNTIME
-from cdprlab.tension import QP_OPTIMAL, qp_project
+from cdprlab.tension import QP_OPTIMAL, null_basis, qp_project
 
 #: status codes of the kernels
 FEASIBLE, INFEASIBLE, SINGULAR = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def wrench_qr(AT, w, H, V, beta, Q, Rm, zc, tau_p):
-    """Householder QR of A = AT^T (m x n) = Q [R; 0]: Rm (n, n) upper triangular, N = Q[:, n:] (the
-    orthonormal null-space basis of AT; the first n columns of Q are not formed) and
-    tau_p = Q1 R^-T w (m,), the least-norm solution of AT tau = w.
+def wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p):
+    """Householder QR of A = AT^T (m x n) = Q [R; 0] by :func:`cdprlab.tension.null_basis`: Rm (n, n)
+    upper triangular, N (m, r) = the last r = m - n columns of Q (the orthonormal null-space basis of
+    AT) and tau_p = Q [R^-T w; 0] (m,), the least-norm solution of AT tau = w.
 
     H, V (m, n), beta (n,), zc (n,) are scratch. Returns the smallest |R_kk| / largest |R_kk|
-    (0 for a rank-deficient AT; tau_p is then not valid).
+    (0 for a rank-deficient AT; N and tau_p are then not valid).
     """
     n, m = AT.shape
-    for i in range(m):
-        for a in range(n):
-            H[i, a] = AT[a, i]
-            V[i, a] = 0.0
-    for k in range(n):
-        norm = 0.0
-        for i in range(k, m):
-            norm += H[i, k] * H[i, k]
-        norm = np.sqrt(norm)
-        alpha = -norm if H[k, k] >= 0.0 else norm
-        for i in range(k, m):
-            V[i, k] = H[i, k]
-        V[k, k] -= alpha
-        vn = 0.0
-        for i in range(k, m):
-            vn += V[i, k] * V[i, k]
-        beta[k] = 2.0 / vn if vn > 0.0 else 0.0
-        for c in range(k, n):
-            dot = 0.0
-            for i in range(k, m):
-                dot += V[i, k] * H[i, c]
-            dot *= beta[k]
-            for i in range(k, m):
-                H[i, c] -= dot * V[i, k]
+    null_basis(AT.T, H, V, beta, N)
     big = 0.0
     small = np.inf
     for a in range(n):
@@ -88,33 +65,21 @@ def wrench_qr(AT, w, H, V, beta, Q, Rm, zc, tau_p):
         small = min(small, d)
     if not big > 0.0 or small <= 1e-13 * big:
         return 0.0
-    # Q = H_0 H_1 ... H_(n-1); only its last r columns (N) are needed, and tau_p = Q [z; 0]
-    for c in range(n, m + 1):
-        if c < m:
-            for i in range(m):
-                Q[i, c] = 1.0 if i == c else 0.0
-        else:  # R^T z = w (forward substitution); tau_p = Q [z; 0]
-            for a in range(n):
-                t = w[a]
-                for b in range(a):
-                    t -= Rm[b, a] * zc[b]
-                zc[a] = t / Rm[a, a]
-            for i in range(m):
-                tau_p[i] = zc[i] if i < n else 0.0
-        for k in range(n - 1, -1, -1):
-            dot = 0.0
-            if c < m:
-                for i in range(k, m):
-                    dot += V[i, k] * Q[i, c]
-                dot *= beta[k]
-                for i in range(k, m):
-                    Q[i, c] -= dot * V[i, k]
-            else:
-                for i in range(k, m):
-                    dot += V[i, k] * tau_p[i]
-                dot *= beta[k]
-                for i in range(k, m):
-                    tau_p[i] -= dot * V[i, k]
+    # R^T z = w (forward substitution), then tau_p = H_0 ... H_(n-1) [z; 0]
+    for a in range(n):
+        t = w[a]
+        for b in range(a):
+            t -= Rm[b, a] * zc[b]
+        zc[a] = t / Rm[a, a]
+    for i in range(m):
+        tau_p[i] = zc[i] if i < n else 0.0
+    for k in range(n - 1, -1, -1):
+        dot = 0.0
+        for i in range(k, m):
+            dot += V[i, k] * tau_p[i]
+        dot *= beta[k]
+        for i in range(k, m):
+            tau_p[i] -= dot * V[i, k]
     return small / big
 
 
@@ -128,24 +93,24 @@ def bound_violation(tau, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _combine(tau_p, Q, n, y, tau):
-    """tau = tau_p + N y with N = Q[:, n:]."""
+def _combine(tau_p, N, y, tau):
+    """tau = tau_p + N y."""
     m = tau_p.shape[0]
     for i in range(m):
         t = tau_p[i]
-        for j in range(m - n):
-            t += Q[i, n + j] * y[j]
+        for j in range(N.shape[1]):
+            t += N[i, j] * y[j]
         tau[i] = t
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def allocate_r0(AT, w, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p):
+def allocate_r0(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p):
     """r = 0 (m = n): the unique tau with AT tau = w. Returns (status, violation (N)).
 
     status FEASIBLE, INFEASIBLE (a tension leaves [lo - tol, hi + tol]; tau is still the exact
     solution) or SINGULAR (AT is rank-deficient; tau not valid).
     """
-    if wrench_qr(AT, w, H, V, beta, Q, Rm, zc, tau_p) == 0.0:
+    if wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p) == 0.0:
         return SINGULAR, np.inf
     for i in range(tau.shape[0]):
         tau[i] = tau_p[i]
@@ -154,34 +119,34 @@ def allocate_r0(AT, w, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def allocate_r1(AT, w, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p):
+def allocate_r1(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p):
     """r = 1: closed form on the interval of the null-space coordinate y. Returns (status, violation (N)).
 
     Each bound lo_i <= tau_p_i + N_i y <= hi_i bounds y on one side; the optimum of
     ||tau||^2 = ||tau_p||^2 + y^2 is 0 clipped to the interval [L, U] of the exact bounds (of the
     bounds widened by ``tol`` when that is empty: marginally feasible). Empty: INFEASIBLE, tau = tau_p.
     """
-    if wrench_qr(AT, w, H, V, beta, Q, Rm, zc, tau_p) == 0.0:
+    if wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p) == 0.0:
         return SINGULAR, np.inf
     n, m = AT.shape
-    L, U = _interval(Q, n, tau_p, lo, hi, 0.0)
+    L, U = _interval(N, tau_p, lo, hi, 0.0)
     if not L <= U:
-        L, U = _interval(Q, n, tau_p, lo, hi, tol)
+        L, U = _interval(N, tau_p, lo, hi, tol)
     feasible = L <= U
     y = min(max(0.0, L), U) if feasible else 0.0
     for i in range(m):
-        tau[i] = tau_p[i] + Q[i, n] * y
+        tau[i] = tau_p[i] + N[i, 0] * y
     v = bound_violation(tau, lo, hi)
     return (FEASIBLE if feasible else INFEASIBLE), v
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _interval(Q, n, tau_p, lo, hi, relax):
-    """[L, U] of y with lo - relax <= tau_p + N y <= hi + relax, N = Q[:, n] (empty when L > U)."""
+def _interval(N, tau_p, lo, hi, relax):
+    """[L, U] of y with lo - relax <= tau_p + N y <= hi + relax, N (m, 1) (empty when L > U)."""
     L = -np.inf
     U = np.inf
     for i in range(tau_p.shape[0]):
-        d = Q[i, n]
+        d = N[i, 0]
         a = lo[i] - relax - tau_p[i]
         b = hi[i] + relax - tau_p[i]
         if d > 0.0:
@@ -227,7 +192,7 @@ def _clip(P, count, cx, cy, b, out):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _polygon(Q, n, tau_p, lo, hi, relax, half, P0, P1):
+def _polygon(N, tau_p, lo, hi, relax, half, P0, P1):
     """Clip the square [-half, half]^2 with lo - relax <= tau_p + N y <= hi + relax; returns (count, in P1)."""
     m = tau_p.shape[0]
     P0[0, 0] = -half
@@ -241,8 +206,8 @@ def _polygon(Q, n, tau_p, lo, hi, relax, half, P0, P1):
     count = 4
     in_p1 = False
     for i in range(m):
-        cx = Q[i, n]
-        cy = Q[i, n + 1]
+        cx = N[i, 0]
+        cy = N[i, 1]
         for side in range(2):
             if side == 0:  # tau_p_i + N_i y >= lo_i - relax
                 ax, ay, b = cx, cy, lo[i] - relax - tau_p[i]
@@ -285,9 +250,90 @@ def _nearest_on_polygon(P, count):
     return y0, y1
 
 
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _row(N, tau_p, lo, hi, k):
+    """Constraint k of the polygon as c . y >= b: (cx, cy, b); k = 2i is tau_i >= lo_i, k = 2i + 1 is tau_i <= hi_i."""
+    i = k // 2
+    if k % 2 == 0:
+        return N[i, 0], N[i, 1], lo[i] - tau_p[i]
+    return -N[i, 0], -N[i, 1], tau_p[i] - hi[i]
+
+
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, P0, P1):
-    """r = 2: feasible-polygon method, least 2-norm. Returns (status, violation (N)).
+def _warm_point(N, tau_p, lo, hi, warm):
+    """The KKT point of the active set in ``warm`` = [count, k0, k1] (count 1: the projection of 0 onto
+    constraint k0's line, count 2: the vertex of k0 and k1): (accepted, y0, y1).
+
+    Accepted only when every multiplier is >= 0 and every other constraint holds at the exact bounds:
+    then it is the KKT point of the strictly convex problem, so its unique optimum.
+    """
+    count = int(warm[0])
+    if count == 0:
+        return False, 0.0, 0.0
+    k0 = int(warm[1])
+    ax, ay, a = _row(N, tau_p, lo, hi, k0)
+    k1 = -1
+    if count == 1:
+        aa = ax * ax + ay * ay
+        if not aa > 0.0:
+            return False, 0.0, 0.0
+        mu = a / aa  # y = mu c_k0, and the multiplier of k0 is mu
+        if mu < 0.0:
+            return False, 0.0, 0.0
+        y0 = mu * ax
+        y1 = mu * ay
+    else:
+        k1 = int(warm[2])
+        bx, by, b = _row(N, tau_p, lo, hi, k1)
+        det = ax * by - ay * bx
+        aa = ax * ax + ay * ay
+        bb = bx * bx + by * by
+        if not abs(det) > 1e-12 * np.sqrt(aa * bb):  # parallel lines: no vertex
+            return False, 0.0, 0.0
+        y0 = (a * by - ay * b) / det  # [c_k0; c_k1] y = [a; b]
+        y1 = (ax * b - a * bx) / det
+        # y = mu0 c_k0 + mu1 c_k1 (stationarity of 1/2 |y|^2): the same 2 x 2 system, transposed
+        mu0 = (y0 * by - y1 * bx) / det
+        mu1 = (ax * y1 - ay * y0) / det
+        if mu0 < 0.0 or mu1 < 0.0:
+            return False, 0.0, 0.0
+    for k in range(2 * tau_p.shape[0]):
+        if k == k0 or k == k1:
+            continue
+        cx, cy, c = _row(N, tau_p, lo, hi, k)
+        if cx * y0 + cy * y1 - c < 0.0:
+            return False, 0.0, 0.0
+    return True, y0, y1
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _remember(N, tau_p, lo, hi, y0, y1, warm):
+    """The active set of the optimum y (the at most two constraints it lies on, to 1e-9 of the scale) into warm."""
+    scale = 1e-9 * (1.0 + np.sqrt(y0 * y0 + y1 * y1))
+    best0 = best1 = np.inf
+    k0 = k1 = -1
+    for k in range(2 * tau_p.shape[0]):
+        cx, cy, c = _row(N, tau_p, lo, hi, k)
+        norm = np.sqrt(cx * cx + cy * cy)
+        if not norm > 0.0:
+            continue
+        d = abs(cx * y0 + cy * y1 - c) / norm
+        if d < best0:
+            best1, k1 = best0, k0
+            best0, k0 = d, k
+        elif d < best1:
+            best1, k1 = d, k
+    if best1 <= scale:
+        warm[0], warm[1], warm[2] = 2.0, k0, k1
+    elif best0 <= scale:
+        warm[0], warm[1], warm[2] = 1.0, k0, -1.0
+    else:
+        warm[0] = 0.0
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, P0, P1, warm):
+    """r = 2: feasible-polygon method, least 2-norm, warm-started. Returns (status, violation (N)).
 
     The polygon {y in R^2 : lo <= tau_p + N y <= hi} is built by clipping a square of half-width
     ||tau||_max + ||tau_p|| (which holds every solution, since ||y|| = ||tau - tau_p||) with the
@@ -295,51 +341,67 @@ def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, P0, P1):
     polygon of the bounds widened by ``tol`` decides: non-empty is a marginally feasible wrench
     (its nearest point is used, violation <= tol), empty is INFEASIBLE (tau = tau_p). P0, P1
     (2m + 5, 2) are scratch.
+
+    Warm start: ``warm`` (3,) = [count, k0, k1] holds the previous call's active set (constraint
+    k = 2i: tau_i >= lo_i, 2i + 1: tau_i <= hi_i; count 0 = none). When 0 is infeasible, its KKT
+    point (:func:`_warm_point`) is tried first and taken when it passes the optimality test (it is
+    then the unique optimum, the point the polygon would give up to rounding); otherwise the
+    polygon is built. A zero ``warm`` is a cold start.
     """
-    if wrench_qr(AT, w, H, V, beta, Q, Rm, zc, tau_p) == 0.0:
+    if wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p) == 0.0:
+        warm[0] = 0.0
         return SINGULAR, np.inf
     n, m = AT.shape
-    big = 0.0
-    tp = 0.0
     inside = True  # is y = 0 feasible?
     for i in range(m):
-        big += max(lo[i] * lo[i], hi[i] * hi[i])
-        tp += tau_p[i] * tau_p[i]
         if tau_p[i] < lo[i] or tau_p[i] > hi[i]:
             inside = False
-    half = np.sqrt(big) + np.sqrt(tp) + 2.0 * tol + 1.0
+            break
     y0 = 0.0
     y1 = 0.0
     feasible = True
-    if not inside:
-        count, in_p1 = _polygon(Q, n, tau_p, lo, hi, 0.0, half, P0, P1)
-        if count == 0:
-            count, in_p1 = _polygon(Q, n, tau_p, lo, hi, tol, half, P0, P1)
-        feasible = count > 0
-        if feasible:
-            y0, y1 = _nearest_on_polygon(P1 if in_p1 else P0, count)
+    if inside:
+        warm[0] = 0.0
+    else:
+        accepted, y0, y1 = _warm_point(N, tau_p, lo, hi, warm)
+        if not accepted:
+            big = 0.0
+            tp = 0.0
+            for i in range(m):
+                big += max(lo[i] * lo[i], hi[i] * hi[i])
+                tp += tau_p[i] * tau_p[i]
+            half = np.sqrt(big) + np.sqrt(tp) + 2.0 * tol + 1.0
+            count, in_p1 = _polygon(N, tau_p, lo, hi, 0.0, half, P0, P1)
+            if count == 0:
+                count, in_p1 = _polygon(N, tau_p, lo, hi, tol, half, P0, P1)
+            feasible = count > 0
+            if feasible:
+                y0, y1 = _nearest_on_polygon(P1 if in_p1 else P0, count)
+                _remember(N, tau_p, lo, hi, y0, y1, warm)
+            else:
+                warm[0] = 0.0
     for i in range(m):
-        tau[i] = tau_p[i] + Q[i, n] * y0 + Q[i, n + 1] * y1
+        tau[i] = tau_p[i] + N[i, 0] * y0 + N[i, 1] * y1
     v = bound_violation(tau, lo, hi)
     return (FEASIBLE if feasible else INFEASIBLE), v
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def allocate_qp(AT, w, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act):
+def allocate_qp(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act):
     """r >= 1 (used for r > 2): least 2-norm by the dual active-set QP of :func:`cdprlab.tension.qp_project`.
 
     Returns (status, violation (N)). Scratch: C (2m, r), bb (2m,), y0, y, dq, zq, rv (r,),
     Jm, Rq (r, r), uq (r + 1,), act (r,) int64. INFEASIBLE (the QP's exact proof, or its
     iteration limit) gives tau = tau_p.
     """
-    if wrench_qr(AT, w, H, V, beta, Q, Rm, zc, tau_p) == 0.0:
+    if wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p) == 0.0:
         return SINGULAR, np.inf
     n, m = AT.shape
     r = m - n
     for i in range(m):
         for j in range(r):
-            C[2 * i, j] = Q[i, n + j]
-            C[2 * i + 1, j] = -Q[i, n + j]
+            C[2 * i, j] = N[i, j]
+            C[2 * i + 1, j] = -N[i, j]
         bb[2 * i] = lo[i] - tau_p[i]
         bb[2 * i + 1] = tau_p[i] - hi[i]
     for j in range(r):
@@ -349,7 +411,7 @@ def allocate_qp(AT, w, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, C, bb, y0
     if not feasible:
         for j in range(r):
             y[j] = 0.0
-    _combine(tau_p, Q, n, y, tau)
+    _combine(tau_p, N, y, tau)
     v = bound_violation(tau, lo, hi)
     return (FEASIBLE if feasible else INFEASIBLE), v
 
@@ -366,12 +428,13 @@ class AllocationWork:
         self.H = np.empty((m, n))
         self.V = np.empty((m, n))
         self.beta = np.empty(n)
-        self.Q = np.empty((m, m))
+        self.N = np.empty((m, m - n))
         self.Rm = np.empty((n, n))
         self.zc = np.empty(n)
         self.tau_p = np.empty(m)
         self.P0 = np.empty((2 * m + 5, 2))
         self.P1 = np.empty((2 * m + 5, 2))
+        self.warm = np.zeros(3)  # r = 2: the last active set (allocate_r2)
         self.C = np.empty((2 * m, r))
         self.bb = np.empty(2 * m)
         self.y0 = np.empty(r)
@@ -385,7 +448,7 @@ class AllocationWork:
         self.act = np.empty(r, dtype=np.int64)
 
     def qr(self) -> tuple[np.ndarray, ...]:
-        return (self.H, self.V, self.beta, self.Q, self.Rm, self.zc, self.tau_p)
+        return (self.H, self.V, self.beta, self.N, self.Rm, self.zc, self.tau_p)
 
     def qp(self) -> tuple[np.ndarray, ...]:
         return (self.C, self.bb, self.y0, self.y, self.Jm, self.Rq, self.dq, self.zq, self.rv, self.uq, self.act)
@@ -448,11 +511,11 @@ def distribute(AT, wrench, t_min, t_max, tol: float | None = None, method: str =
         status, v = allocate_r1(AT, w, lo, hi, tol, work.tau, *work.qr())
     elif method == "r2" and r == 2:
         k = work
-        status, v = allocate_r2(AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.Q, k.Rm, k.zc, k.tau_p, k.P0, k.P1)
+        status, v = allocate_r2(AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.N, k.Rm, k.zc, k.tau_p, k.P0, k.P1, k.warm)
     elif method == "qp" and r >= 1:
         k = work
         status, v = allocate_qp(
-            AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.Q, k.Rm, k.zc, k.tau_p,
+            AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.N, k.Rm, k.zc, k.tau_p,
             k.C, k.bb, k.y0, k.y, k.Jm, k.Rq, k.dq, k.zq, k.rv, k.uq, k.act,
         )  # fmt: skip
     else:

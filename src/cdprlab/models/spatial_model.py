@@ -217,8 +217,8 @@ def allocate_spatial_r0(data, model, Xdot, v, u, t, events, counters):
     """r = 0: the unique tensions (cdprlab.allocation.allocate_r0)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p = data[11:18]
-    status, viol = allocate_r0(data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p)
+    H, V, beta, N, Rm, zc, tau_p = data[11:18]
+    status, viol = allocate_r0(data[3], data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
     return _torques(data, status, viol, u, t, events, counters)
 
 
@@ -227,18 +227,18 @@ def allocate_spatial_r1(data, model, Xdot, v, u, t, events, counters):
     """r = 1: closed form (cdprlab.allocation.allocate_r1)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p = data[11:18]
-    status, viol = allocate_r1(data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p)
+    H, V, beta, N, Rm, zc, tau_p = data[11:18]
+    status, viol = allocate_r1(data[3], data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
     return _torques(data, status, viol, u, t, events, counters)
 
 
 @njit(**JIT)
 def allocate_spatial_r2(data, model, Xdot, v, u, t, events, counters):
-    """r = 2: the feasible polygon (cdprlab.allocation.allocate_r2)."""
+    """r = 2: the feasible polygon, warm-started from the last step's active set (cdprlab.allocation.allocate_r2)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p, P0, P1 = data[11:20]
-    status, viol = allocate_r2(data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p, P0, P1)
+    H, V, beta, N, Rm, zc, tau_p, P0, P1 = data[11:20]
+    status, viol = allocate_r2(data[3], data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31])
     return _torques(data, status, viol, u, t, events, counters)
 
 
@@ -247,10 +247,10 @@ def allocate_spatial_qp(data, model, Xdot, v, u, t, events, counters):
     """r > 2: the dual active-set QP (cdprlab.allocation.allocate_qp)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p = data[11:18]
+    H, V, beta, N, Rm, zc, tau_p = data[11:18]
     C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act = data[20:31]
     status, viol = allocate_qp(
-        data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p,
+        data[3], data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p,
         C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act,
     )  # fmt: skip
     return _torques(data, status, viol, u, t, events, counters)
@@ -286,7 +286,7 @@ class SpatialAllocator:
         work = AllocationWork(n, m)
         data: tuple[Any, ...] = (opts, lo, hi, np.empty((n, m)), np.empty(n), np.empty(m), np.empty(n))
         data = data + (np.empty(n), np.empty((n, n)), np.zeros(m), work.tau, *work.qr(), work.P0, work.P1)
-        data = data + work.qp()
+        data = data + work.qp() + (work.warm,)
         step = STRATEGIES.get(m - n, "allocate_spatial_qp")
         return Built({"allocate": f"{__name__}:{step}"}, data, {"strategy": f"{step}, r = {m - n}"})
 

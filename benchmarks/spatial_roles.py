@@ -1,0 +1,148 @@
+"""Per-role cost of the spatial closed loop (``ipanema3-helix``): where a control step's time goes.
+
+Each role's compiled step (the same functions the generated loop imports) is called on the states
+of a recorded run of the preset, in a compiled driver loop, and timed from Python (minimum over
+the repeats, ns per call). Rows: sense + reference + pose_error, nominal, control, allocate, one
+plant derivative (plant_rhs), plant_tensions, and the whole loop per control step with 1 plant
+sub-step for scale. The role times are measured on the recorded trajectory replayed (the
+allocation meets the same active sets as in the run); they add up to less than the loop
+(the loop's own bookkeeping: metrics, recorder, tension monitor, RK4 stages).
+Run: ``python -m benchmarks.spatial_roles [--quick]`` (also part of ``python -m benchmarks``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from cdprlab.experiment import load_experiment
+from cdprlab.simulation import build_run, simulate
+
+Row = dict[str, Any]
+
+
+def row(name: str, value: float, unit: str) -> Row:
+    return {"group": "spatial roles", "name": name, "value": value, "unit": unit, "target": "", "meets": None}
+
+
+def _step(path: str) -> Any:
+    module, _, func = path.partition(":")
+    return getattr(importlib.import_module(module), func)
+
+
+@njit(cache=False)
+def _front(reference, pose_error, ref, T, X, Xd, rf, E, Ed, Xdd):
+    """reference + pose_error for every recorded sample (E, Ed, Xdd filled for the later drivers)."""
+    for k in range(T.shape[0]):
+        reference(ref, T[k], rf)
+        pose_error(rf, X[k], Xd[k], E[k], Ed[k], Xdd[k])
+
+
+@njit(cache=False)
+def _nominal(nominal, X, Xd, model):
+    for k in range(X.shape[0]):
+        nominal(X[k], Xd[k], model)
+
+
+@njit(cache=False)
+def _control(control, ctrl, model, dt, E, Ed, Xdd, V, s):
+    for k in range(E.shape[0]):
+        control(ctrl, model, dt, E[k], Ed[k], Xdd[k], V[k], s)
+
+
+@njit(cache=False)
+def _allocate(nominal, allocate, X, Xd, model, alloc, V, u, T, events, counters, with_alloc):
+    for k in range(X.shape[0]):
+        nominal(X[k], Xd[k], model)
+        if with_alloc:
+            allocate(alloc, model, Xd[k], V[k], u, T[k], events, counters)
+
+
+@njit(cache=False)
+def _plant(plant_rhs, plant_tensions, Y, U, w, plant, dy, tau, with_tensions):
+    for k in range(Y.shape[0]):
+        plant_rhs(Y[k], U[k], w, plant, dy)
+        if with_tensions:
+            plant_tensions(Y[k], dy, U[k], plant, tau)
+
+
+def _best(f, repeats: int) -> float:
+    f()  # compile / warm
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def role_costs(repeats: int = 5) -> dict[str, float]:
+    """{role: ns per call (min over repeats)} on the recorded states of ipanema3-helix (1 sub-step)."""
+    exp = load_experiment("ipanema3-helix")
+    res = simulate(exp)
+    loop_ns = res.wall_time / exp.simulation.n_steps * 1e9
+    run = build_run(exp)
+    c = run.components
+    steps: dict[str, str] = {}
+    for built in c.values():
+        steps.update(built.steps)
+    T = np.ascontiguousarray(res.t)
+    X = np.ascontiguousarray(res.X)
+    Xd = np.ascontiguousarray(res.Xdot)
+    N, n = Xd.shape
+    m = res.u.shape[1]
+    E, Ed, Xdd, V = np.empty((N, n)), np.empty((N, n)), np.empty((N, n)), np.empty((N, max(n, m)))
+    rf = np.empty(X.shape[1] + 2 * n)
+    model, ctrl, alloc = c["nominal"].data, c["controller"].data, c["allocator"].data
+    s = np.zeros(n)
+    events, counters = np.zeros((10 * N, 4)), np.zeros(64)
+    ref_data = c["reference"].data
+    ref, pose_error = _step(steps["reference"]), _step(steps["pose_error"])
+    nominal, control, allocate = _step(steps["nominal"]), _step(steps["control"]), _step(steps["allocate"])
+    out: dict[str, float] = {}
+    out["reference + pose_error"] = _best(lambda: _front(ref, pose_error, ref_data, T, X, Xd, rf, E, Ed, Xdd), repeats)
+    out["nominal (J, dJ/dt, M_eq, h_eq)"] = _best(lambda: _nominal(nominal, X, Xd, model), repeats)
+    # control on the recorded errors: V holds each sample's v for the allocation driver
+    out["control (FO-SMC, 6 channels)"] = _best(
+        lambda: _control(control, ctrl, model, exp.simulation.dt, E, Ed, Xdd, V, s), repeats
+    )
+    u = np.zeros(m)
+    both = _best(lambda: _allocate(nominal, allocate, X, Xd, model, alloc, V, u, T, events, counters, True), repeats)
+    counters[:] = 0.0
+    out["allocate (r = 2)"] = max(both - out["nominal (J, dJ/dt, M_eq, h_eq)"], 0.0)
+    Y = np.ascontiguousarray(np.hstack([X, Xd]))
+    U = np.ascontiguousarray(res.u)
+    w = np.zeros(n)
+    pdata = c["plant"].data
+    dy, tau = np.empty(Y.shape[1]), np.empty(m)
+    prhs, pten = _step(steps["plant_rhs"]), _step(steps["plant_tensions"])
+    out["plant_rhs (one derivative)"] = _best(lambda: _plant(prhs, pten, Y, U, w, pdata, dy, tau, False), repeats)
+    both = _best(lambda: _plant(prhs, pten, Y, U, w, pdata, dy, tau, True), repeats)
+    out["plant_tensions"] = max(both - out["plant_rhs (one derivative)"], 0.0)
+    per = {k: v / N * 1e9 for k, v in out.items()}
+    per["whole loop per control step (1 sub-step)"] = loop_ns
+    return per
+
+
+def run(quick: bool) -> list[Row]:
+    """Per-role ns per call of the spatial loop's components."""
+    return [row(name, value, "ns") for name, value in role_costs(3 if quick else 10).items()]
+
+
+SUITE = [run]
+
+
+def main(argv: list[str] | None = None) -> int:
+    quick = "--quick" in (sys.argv[1:] if argv is None else argv)
+    for r in run(quick):
+        print(f"{r['name']}: {r['value']:.4g} {r['unit']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
