@@ -29,11 +29,11 @@ def row(name: str, value: float, unit: str, **extra: Any) -> Row:
 
 
 @njit(cache=True)
-def _repeat_rhs(n, y, u, w, geom, dyn, dy, J, Jdot):
+def _repeat_rhs(n, y, u, w, geom, dyn, dy, J, rates):
     acc = 0.0
     for k in range(n):
         y[7] = 1e-9 * k  # a different state each call
-        acc += sp.plant_rhs(y, u, w, geom, dyn, dy, J, Jdot)
+        acc += sp.plant_rhs(y, u, w, geom, dyn, dy, J, rates)
     return acc
 
 
@@ -48,10 +48,10 @@ def _repeat_modular(n, y, u, w, geom, dyn, dy, R, lengths, units, arms, J, Jdot,
 
 
 @njit(cache=True)
-def _repeat_rk4(n, y, u, w, h, geom, dyn, k1, k2, k3, k4, yt, J, Jdot):
+def _repeat_rk4(n, y, u, w, h, geom, dyn, k1, k2, k3, k4, yt, J, rates):
     acc = 0.0
     for _ in range(n):
-        acc += sp.rk4_step(y, u, w, h, geom, dyn, k1, k2, k3, k4, yt, J, Jdot)
+        acc += sp.rk4_step(y, u, w, h, geom, dyn, k1, k2, k3, k4, yt, J, rates)
     return acc
 
 
@@ -96,12 +96,12 @@ def plant_costs(quick: bool) -> list[Row]:
     n = 20_000 if quick else 200_000
     dy = np.empty(13)
     repeats = 3 if quick else 7
-    t_rhs = _median_time(lambda: _repeat_rhs(n, y.copy(), u, wext, geom, dyn, dy, work.J, work.Jdot), repeats)
+    t_rhs = _median_time(lambda: _repeat_rhs(n, y.copy(), u, wext, geom, dyn, dy, work.J, np.empty((robot.cables, 2))), repeats)
     t_mod = _median_time(lambda: _repeat_modular(n, y.copy(), u, wext, geom, dyn, dy, *work.arrays()), repeats)
     ks = [np.empty(13) for _ in range(5)]
     steps = 5_000 if quick else 50_000
     t_rk4 = _median_time(
-        lambda: _repeat_rk4(steps, y.copy(), u, wext, 1e-4, geom, dyn, *ks, work.J, work.Jdot), repeats
+        lambda: _repeat_rk4(steps, y.copy(), u, wext, 1e-4, geom, dyn, *ks, work.J, np.empty((robot.cables, 2))), repeats
     )
     return [
         row("IPAnema 3 plant RHS (13 states, 8 cables, drums), one evaluation", t_rhs / n * 1e9, "ns/call"),

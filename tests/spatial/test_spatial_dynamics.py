@@ -249,7 +249,7 @@ def test_fused_plant_rhs_equals_the_modular_kernels(name):
     rng = np.random.default_rng(8)
     work = sp.SpatialWork(m)
     J = np.empty((m, 6))
-    Jd = np.empty((m, 6))
+    rates = np.empty((m, 2))
     for _ in range(50):
         X = np.array(robot.home)
         X[:3] += rng.uniform(-0.2, 0.2, 3)
@@ -259,8 +259,10 @@ def test_fused_plant_rhs_equals_the_modular_kernels(name):
         wext = rng.normal(size=6) * 5
         a = np.empty(13)
         b = np.empty(13)
-        assert sp.plant_rhs(y, u, wext, geom, dyn, a, J, Jd) > 0
+        assert sp.plant_rhs(y, u, wext, geom, dyn, a, J, rates) > 0
         assert sp.plant_derivative_kernel(y, u, wext, geom, dyn, b, *work.arrays()) > 0
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
         np.testing.assert_allclose(J, work.J, rtol=0, atol=1e-15)
-        np.testing.assert_allclose(Jd, work.Jdot, rtol=1e-13, atol=1e-13)
+        # the fused kernel's closed-form L' and dJ/dt Xdot against the modular J Xdot and dJ/dt rows times Xdot
+        np.testing.assert_allclose(rates[:, 0], work.J @ y[7:13], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(rates[:, 1], work.Jdot @ y[7:13], rtol=1e-12, atol=1e-12)

@@ -400,9 +400,19 @@ def equivalent_bias(Xdot, J, Jdot, bias, wext, dyn, heq, qbias):
         heq[a] = r * (bias[a] - wext[a]) + s
 
 
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def drum_tension(Ld, Ldd, u, r, Im, D, Fc, vs):
+    """Eq. (13) for one cable from its length rate L' (m/s) and L'' (m/s^2): (I_m q'' + D q' + F_c sgn(q') - u) / r (N)."""
+    qdot = Ld / r
+    t = Im * Ldd / r + D * qdot - u
+    if Fc != 0.0:
+        t += Fc * np.tanh(qdot / vs)
+    return t / r
+
+
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
-    """Eq. (13) for any n: tau = (I_m qddot + D qdot + F_c sgn(qdot) - u) / r (N)."""
+    """Eq. (13) for any n: tau = (I_m qddot + D qdot + F_c sgn(qdot) - u) / r (N), with L' = J Xdot, L'' = J Xddot + Jdot Xdot."""
     r = dyn[RADIUS]
     Im = dyn[ACT_INERTIA]
     D = dyn[ACT_DAMPING]
@@ -415,11 +425,23 @@ def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
         for a in range(n):
             Ld += J[i, a] * Xdot[a]
             Ldd += J[i, a] * Xddot[a] + Jdot[i, a] * Xdot[a]
-        qdot = Ld / r
-        t = Im * Ldd / r + D * qdot - u[i]
-        if Fc != 0.0:
-            t += Fc * np.tanh(qdot / vs)
-        tension[i] = t / r
+        tension[i] = drum_tension(Ld, Ldd, u[i], r, Im, D, Fc, vs)
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def cable_tensions_rates(Xddot, u, J, rates, dyn, tension):
+    """Eq. (13) from the rates :func:`plant_rhs` stores: rates[i] = (L'_i, (dJ/dt Xdot)_i), L'' = J Xddot + rates[:, 1]."""
+    r = dyn[RADIUS]
+    Im = dyn[ACT_INERTIA]
+    D = dyn[ACT_DAMPING]
+    Fc = dyn[ACT_COULOMB]
+    vs = dyn[COULOMB_SCALE]
+    n = J.shape[1]
+    for i in range(J.shape[0]):
+        JX = 0.0
+        for a in range(n):
+            JX += J[i, a] * Xddot[a]
+        tension[i] = drum_tension(rates[i, 0], JX + rates[i, 1], u[i], r, Im, D, Fc, vs)
 
 
 # ----- plant -----
@@ -504,12 +526,13 @@ def _sym3_inverse(a00, a01, a02, a11, a12, a22):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot):
+def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
     """dy/dt (13,) of the plant state y = (p, q, v, omega): :func:`plant_derivative_kernel` fused for speed.
 
-    Same equations (module docstring), written in scalars: one pass over the cables builds J, dJ/dt
-    (written to ``J`` and ``Jdot`` for :func:`cable_tensions`), the sums J^T J, J^T u and
-    J^T qbias; the rigid body's terms follow in closed form, and M_eq X'' = J^T u - h_eq is solved
+    Same equations (module docstring), written in scalars: one pass over the cables builds J (written
+    to ``J``), the length rate L'_i = u_i . l'_i and (dJ/dt Xdot)_i in closed form (below; written to
+    ``rates`` (m, 2) for :func:`cable_tensions_rates`; the dJ/dt rows themselves are not formed),
+    the sums J^T J, J^T u and J^T qbias; the rigid body's terms follow in closed form, and M_eq X'' = J^T u - h_eq is solved
     by 3x3 blocks (cofactor inverse of the translational block, then of its Schur complement:
     two divisions, no square roots). Returns min(det of the block, det of the Schur complement)
     (<= 0: M_eq not positive definite, dy not valid).
@@ -558,34 +581,27 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot):
         cx = rby * uz - rbz * uy
         cy = rbz * ux - rbx * uz
         cz = rbx * uy - rby * ux
-        # dJ/dt as jacobian_rate_kernel
+        # l' = -(p' + omega x R b) and L' = u . l'; (dJ/dt Xdot)_i = L'' - J_i X'' =
+        # (|l'|^2 - L'^2) / L - u . (omega x (omega x R b)) (u' = (l' - u L') / L; J_i X'' holds p'', omega')
         drx = wy * rbz - wz * rby
         dry = wz * rbx - wx * rbz
         drz = wx * rby - wy * rbx
         dlx = -(vx + drx)
         dly = -(vy + dry)
         dlz = -(vz + drz)
-        proj = ux * dlx + uy * dly + uz * dlz
-        dux = (dlx - ux * proj) * inv_L
-        duy = (dly - uy * proj) * inv_L
-        duz = (dlz - uz * proj) * inv_L
-        dcx = (dry * uz - drz * uy) + (rby * duz - rbz * duy)
-        dcy = (drz * ux - drx * uz) + (rbz * dux - rbx * duz)
-        dcz = (drx * uy - dry * ux) + (rbx * duy - rby * dux)
+        Ld = ux * dlx + uy * dly + uz * dlz
+        ox = wy * drz - wz * dry
+        oy = wz * drx - wx * drz
+        oz = wx * dry - wy * drx
+        Jdx = (dlx * dlx + dly * dly + dlz * dlz - Ld * Ld) * inv_L - (ux * ox + uy * oy + uz * oz)
         J[i, 0] = -ux
         J[i, 1] = -uy
         J[i, 2] = -uz
         J[i, 3] = -cx
         J[i, 4] = -cy
         J[i, 5] = -cz
-        Jdot[i, 0] = -dux
-        Jdot[i, 1] = -duy
-        Jdot[i, 2] = -duz
-        Jdot[i, 3] = -dcx
-        Jdot[i, 4] = -dcy
-        Jdot[i, 5] = -dcz
-        Ld = -(ux * vx + uy * vy + uz * vz + cx * wx + cy * wy + cz * wz)
-        Jdx = -(dux * vx + duy * vy + duz * vz + dcx * wx + dcy * wy + dcz * wz)
+        rates[i, 0] = Ld
+        rates[i, 1] = Jdx
         qdot = Ld * inv_r
         qb = k * Jdx + D * qdot
         if Fc != 0.0:
@@ -618,7 +634,7 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, Jdot):
         f3 -= cx * t
         f4 -= cy * t
         f5 -= cz * t
-    keep = J.shape[0] + Jdot.shape[0] + u.shape[0] + geom.shape[0]  # noqa: F841 (see dynamics.plant_rhs)
+    keep = J.shape[0] + rates.shape[0] + u.shape[0] + geom.shape[0]  # noqa: F841 (see dynamics.plant_rhs)
     # rigid body (rigid_body): r_c = R c, I_G,w = R I_G R^T, centripetal, gyroscopic and gravity terms
     mass = dyn[MASS]
     ccx, ccy, ccz = dyn[COM], dyn[COM + 1], dyn[COM + 2]
@@ -744,24 +760,24 @@ def normalize_quaternion(y):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def rk4_step(y, u, wext, h, geom, dyn, k1, k2, k3, k4, ytmp, J, Jdot):
+def rk4_step(y, u, wext, h, geom, dyn, k1, k2, k3, k4, ytmp, J, rates):
     """One classical RK4 step of length h (s) of :func:`plant_rhs`, u and wext held; y is updated in place.
 
-    The quaternion is renormalised after the step. ``J`` and ``Jdot`` (m, 6) hold the last
-    stage's on return. Returns the smallest determinant check of the four stages (<= 0 signals a
+    The quaternion is renormalised after the step. ``J`` (m, 6) and ``rates`` (m, 2) hold the last
+    stage's on return (:func:`plant_rhs`). Returns the smallest determinant check of the four stages (<= 0 signals a
     failed step).
     """
     n = y.shape[0]
-    p = plant_rhs(y, u, wext, geom, dyn, k1, J, Jdot)
+    p = plant_rhs(y, u, wext, geom, dyn, k1, J, rates)
     for k in range(n):
         ytmp[k] = y[k] + 0.5 * h * k1[k]
-    p2 = plant_rhs(ytmp, u, wext, geom, dyn, k2, J, Jdot)
+    p2 = plant_rhs(ytmp, u, wext, geom, dyn, k2, J, rates)
     for k in range(n):
         ytmp[k] = y[k] + 0.5 * h * k2[k]
-    p3 = plant_rhs(ytmp, u, wext, geom, dyn, k3, J, Jdot)
+    p3 = plant_rhs(ytmp, u, wext, geom, dyn, k3, J, rates)
     for k in range(n):
         ytmp[k] = y[k] + h * k3[k]
-    p4 = plant_rhs(ytmp, u, wext, geom, dyn, k4, J, Jdot)
+    p4 = plant_rhs(ytmp, u, wext, geom, dyn, k4, J, rates)
     for k in range(n):
         y[k] += h / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
     normalize_quaternion(y)
@@ -777,7 +793,7 @@ def _open_loop(y0, U, W, dt, geom, dyn, Y, T):
     m = geom.shape[0]
     steps = U.shape[0]
     J = np.empty((m, NDOF))
-    Jdot = np.empty((m, NDOF))
+    rates = np.empty((m, 2))
     d0 = np.empty(NSTATE)
     k1 = np.empty(NSTATE)
     k2 = np.empty(NSTATE)
@@ -791,9 +807,9 @@ def _open_loop(y0, U, W, dt, geom, dyn, Y, T):
         u = U[s]
         w = W[s]
         # tensions of eq. (13) at the step start (the first RK4 stage's state)
-        plant_rhs(y, u, w, geom, dyn, d0, J, Jdot)
-        cable_tensions(y[7:13], d0[7:13], u, J, Jdot, dyn, T[s])
-        pivot = rk4_step(y, u, w, dt, geom, dyn, k1, k2, k3, k4, ytmp, J, Jdot)
+        plant_rhs(y, u, w, geom, dyn, d0, J, rates)
+        cable_tensions_rates(d0[7:13], u, J, rates, dyn, T[s])
+        pivot = rk4_step(y, u, w, dt, geom, dyn, k1, k2, k3, k4, ytmp, J, rates)
         if not pivot > 0.0:
             return s
         Y[s + 1, :] = y

@@ -41,6 +41,7 @@ from cdprlab.models.spatial import (
     NSTATE,
     cable_geometry,
     cable_tensions,
+    cable_tensions_rates,
     equivalent_bias,
     equivalent_mass,
     gravity_wrench,
@@ -63,12 +64,11 @@ def plant_rhs(y, u, w, plant, dy):
 
 @njit(**JIT)
 def plant_tensions(y, dy, u, plant, tau):
-    """Eq. (13) at state y with derivative dy, from the J and dJ/dt of the last plant_rhs call."""
-    dyn, J, Jdot, vel, accel = plant[1], plant[2], plant[3], plant[4], plant[5]
+    """Eq. (13) at state y with derivative dy, from the J and the rates (L', dJ/dt Xdot) of the last plant_rhs call."""
+    dyn, J, rates, accel = plant[1], plant[2], plant[3], plant[5]
     for a in range(6):
-        vel[a] = y[7 + a]
         accel[a] = dy[7 + a]
-    cable_tensions(vel, accel, u, J, Jdot, dyn, tau)
+    cable_tensions_rates(accel, u, J, rates, dyn, tau)
 
 
 @njit(**JIT)
@@ -327,7 +327,7 @@ class SpatialModel:
         top = a[:, 2].max()
         floor = robot.frame_floor
         box = np.array([a[:, 0].min(), a[:, 0].max(), a[:, 1].min(), a[:, 1].max(), floor, top])
-        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 6)), np.empty(6), np.empty(6), box)
+        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
         steps = {
             "plant_rhs": f"{__name__}:plant_rhs",
             "plant_tensions": f"{__name__}:plant_tensions",
