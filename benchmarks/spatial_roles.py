@@ -1,8 +1,8 @@
 """Per-role cost of the spatial closed loop (``ipanema3-helix``): where a control step's time goes.
 
 Each role's compiled step (the same functions the generated loop imports) is called on the states
-of a recorded run of the preset, in a compiled driver loop, and timed from Python (minimum over
-the repeats, ns per call). Rows: sense + reference + pose_error, nominal, control, allocate, one
+of a recorded run of the preset, in a compiled driver loop, and timed from Python (this thread's CPU
+time, minimum over the repeats, ns per call). Rows: sense + reference + pose_error, nominal, control, allocate, one
 plant derivative (plant_rhs), plant_tensions, and the whole loop per control step with 1 plant
 sub-step for scale. The role times are measured on the recorded trajectory replayed (the
 allocation meets the same active sets as in the run); they add up to less than the loop
@@ -75,9 +75,9 @@ def _best(f, repeats: int) -> float:
     f()  # compile / warm
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()  # CPU time of this thread: less sensitive to the other jobs on a shared machine
         f()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.thread_time() - t0)
     return best
 
 
