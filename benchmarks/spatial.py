@@ -96,12 +96,15 @@ def plant_costs(quick: bool) -> list[Row]:
     n = 20_000 if quick else 200_000
     dy = np.empty(13)
     repeats = 3 if quick else 7
-    t_rhs = _median_time(lambda: _repeat_rhs(n, y.copy(), u, wext, geom, dyn, dy, work.J, np.empty((robot.cables, 2))), repeats)
+    t_rhs = _median_time(
+        lambda: _repeat_rhs(n, y.copy(), u, wext, geom, dyn, dy, work.J, np.empty((robot.cables, 2))), repeats
+    )
     t_mod = _median_time(lambda: _repeat_modular(n, y.copy(), u, wext, geom, dyn, dy, *work.arrays()), repeats)
     ks = [np.empty(13) for _ in range(5)]
     steps = 5_000 if quick else 50_000
     t_rk4 = _median_time(
-        lambda: _repeat_rk4(steps, y.copy(), u, wext, 1e-4, geom, dyn, *ks, work.J, np.empty((robot.cables, 2))), repeats
+        lambda: _repeat_rk4(steps, y.copy(), u, wext, 1e-4, geom, dyn, *ks, work.J, np.empty((robot.cables, 2))),
+        repeats,
     )
     return [
         row("IPAnema 3 plant RHS (13 states, 8 cables, drums), one evaluation", t_rhs / n * 1e9, "ns/call"),

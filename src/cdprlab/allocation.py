@@ -511,7 +511,9 @@ def distribute(AT, wrench, t_min, t_max, tol: float | None = None, method: str =
         status, v = allocate_r1(AT, w, lo, hi, tol, work.tau, *work.qr())
     elif method == "r2" and r == 2:
         k = work
-        status, v = allocate_r2(AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.N, k.Rm, k.zc, k.tau_p, k.P0, k.P1, k.warm)
+        status, v = allocate_r2(
+            AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.N, k.Rm, k.zc, k.tau_p, k.P0, k.P1, k.warm
+        )
     elif method == "qp" and r >= 1:
         k = work
         status, v = allocate_qp(

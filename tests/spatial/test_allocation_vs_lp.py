@@ -134,7 +134,6 @@ def test_warm_started_r2_gives_the_cold_optimum_along_a_path():
     feasible answers equal to 1e-9 relative, the same feasibility, and the warm guess taken on most steps
     (else this test would only test the cold path)."""
     from cdprlab.allocation import AllocationWork, _warm_point, allocate_r2
-
     from cdprlab.robot import load_robot
 
     robot = load_robot("ipanema3")

@@ -266,3 +266,33 @@ def test_fused_plant_rhs_equals_the_modular_kernels(name):
         # the fused kernel's closed-form L' and dJ/dt Xdot against the modular J Xdot and dJ/dt rows times Xdot
         np.testing.assert_allclose(rates[:, 0], work.J @ y[7:13], rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(rates[:, 1], work.Jdot @ y[7:13], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["cogiro", "ipanema3"])
+def test_fused_nominal_equals_the_modular_kernels(name):
+    """equivalent_model (the nominal model's one pass) = cable_geometry, jacobian_rate_kernel, rigid_body,
+    equivalent_mass and equivalent_bias (modular) to rounding: J, dJ/dt, M_eq, h_eq and the rates (L', dJ/dt Xdot)."""
+    robot = load_robot(name).replace(motor_damping=0.01, motor_coulomb=0.05)
+    geom, dyn = robot.packed()
+    m = robot.cables
+    rng = np.random.default_rng(9)
+    work = sp.SpatialWork(m)
+    J, Jd, rates = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 2))
+    Meq, heq = np.empty((6, 6)), np.empty(6)
+    for _ in range(50):
+        X = np.array(robot.home)
+        X[:3] += rng.uniform(-0.2, 0.2, 3)
+        X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.3)
+        Xd = rng.normal(size=6)
+        sp.equivalent_model(X, Xd, geom, dyn, np.zeros(m), np.zeros(6), J, rates, Jd, Meq, heq)
+        sp.cable_geometry(X, geom, work.R, work.lengths, work.units, work.arms, work.J)
+        sp.jacobian_rate_kernel(Xd, work.lengths, work.units, work.arms, work.Jdot)
+        sp.rigid_body(work.R, np.ascontiguousarray(Xd[3:]), dyn, work.Mp, work.bias)
+        sp.equivalent_mass(work.J, work.Mp, dyn, work.Meq)
+        sp.equivalent_bias(Xd, work.J, work.Jdot, work.bias, np.zeros(6), dyn, work.heq, work.qbias)
+        np.testing.assert_allclose(J, work.J, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(Jd, work.Jdot, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(Meq, work.Meq, rtol=1e-13, atol=1e-13 * np.abs(work.Meq).max())
+        np.testing.assert_allclose(heq, work.heq, rtol=1e-12, atol=1e-12 * np.abs(work.heq).max())
+        np.testing.assert_allclose(rates[:, 0], work.J @ Xd, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(rates[:, 1], work.Jdot @ Xd, rtol=1e-12, atol=1e-12)

@@ -55,7 +55,7 @@ NDOF = 6
 # ----- rotation helpers (compiled, scalar) -----
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def quat_to_matrix(q, R):
     """R(q) into R (3, 3); exact rotation of q / |q| for any non-zero q (so RK4 stages stay orthogonal)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -71,7 +71,7 @@ def quat_to_matrix(q, R):
     R[2, 2] = 1.0 - s * (x * x + y * y)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def quat_multiply(a, b, out):
     """out = a (x) b (Hamilton product, scalar first)."""
     aw, ax, ay, az = a[0], a[1], a[2], a[3]
@@ -82,7 +82,7 @@ def quat_multiply(a, b, out):
     out[3] = aw * bz + ax * by - ay * bx + az * bw
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def matrix_to_quat(R, q):
     """Unit quaternion of a rotation matrix (Shepperd's method: the largest of the four squares first)."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
@@ -115,7 +115,7 @@ def matrix_to_quat(R, q):
             q[k] = -q[k]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def quat_log(q, v):
     """Rotation vector (axis times angle in [0, pi], rad) of the unit quaternion q; v has shape (3,).
 
@@ -137,7 +137,7 @@ def quat_log(q, v):
     v[2] = k * z
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def quat_exp(v, q):
     """Unit quaternion exp(v / 2) of the rotation vector v (rad): the rotation by |v| about v / |v|."""
     th = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -156,7 +156,7 @@ def quat_exp(v, q):
 # ----- kinematics -----
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def cable_geometry(X, geom, R, lengths, units, arms, J):
     """Fill R(q), lengths L (m), unit vectors u (m, 3), arms R b_i (m, 3) and J (m, 6) at pose X (7,).
 
@@ -196,7 +196,7 @@ def cable_geometry(X, geom, R, lengths, units, arms, J):
     return shortest
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def jacobian_rate_kernel(Xdot, lengths, units, arms, Jdot):
     """dJ/dt (m, 6) along the twist Xdot (6,), from the outputs of :func:`cable_geometry`."""
     vx, vy, vz = Xdot[0], Xdot[1], Xdot[2]
@@ -226,7 +226,7 @@ def jacobian_rate_kernel(Xdot, lengths, units, arms, Jdot):
         Jdot[i, 5] = -((drx * uy - dry * ux) + (rbx * duy - rby * dux))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def structure_matrix_kernel(J, AT):
     """A^T = -J^T (n, m): A^T tau is the cable wrench on the platform."""
     for i in range(J.shape[0]):
@@ -237,7 +237,7 @@ def structure_matrix_kernel(J, AT):
 # ----- rigid platform -----
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def rigid_body(R, omega, dyn, Mp, bias):
     """M_p (6, 6) and b (6,) of M_p X'' + b = A^T tau + w_ext (Newton-Euler about the platform origin).
 
@@ -310,7 +310,7 @@ def rigid_body(R, omega, dyn, Mp, bias):
     bias[5] = gyz + m * (rx * fy - ry * fx)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def solve_spd(A, b, x, Lw):
     """Solve A x = b for symmetric positive definite A (n, n) by Cholesky; Lw (n, n) is scratch.
 
@@ -350,7 +350,7 @@ def solve_spd(A, b, x, Lw):
 # ----- drums (any n) -----
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def actuator_bias(Xdot, J, Jdot, dyn, qbias):
     """Per cable: I_m r^-1 Jdot Xdot + D r^-1 J Xdot + F_c sgn(qdot) (drum torques, N m); sgn ~ tanh(v / v_s)."""
     r = dyn[RADIUS]
@@ -372,7 +372,7 @@ def actuator_bias(Xdot, J, Jdot, dyn, qbias):
         qbias[i] = q
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def equivalent_mass(J, Mp, dyn, Meq):
     """M_eq = r M_p + (I_m / r) J^T J (eq. 15 for any n)."""
     r = dyn[RADIUS]
@@ -388,7 +388,7 @@ def equivalent_mass(J, Mp, dyn, Meq):
             Meq[b, a] = v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def equivalent_bias(Xdot, J, Jdot, bias, wext, dyn, heq, qbias):
     """h_eq = r (b - w_ext) + J^T (I_m r^-1 Jdot Xdot + D r^-1 J Xdot + F_c sgn(qdot)) (eq. 16 for any n)."""
     r = dyn[RADIUS]
@@ -402,7 +402,7 @@ def equivalent_bias(Xdot, J, Jdot, bias, wext, dyn, heq, qbias):
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
 def drum_tension(Ld, Ldd, u, r, Im, D, Fc, vs):
-    """Eq. (13) for one cable from its length rate L' (m/s) and L'' (m/s^2): (I_m q'' + D q' + F_c sgn(q') - u) / r (N)."""
+    """Eq. (13) for one cable from its L' (m/s) and L'' (m/s^2): (I_m q'' + D q' + F_c sgn(q') - u) / r (N)."""
     qdot = Ld / r
     t = Im * Ldd / r + D * qdot - u
     if Fc != 0.0:
@@ -412,7 +412,7 @@ def drum_tension(Ld, Ldd, u, r, Im, D, Fc, vs):
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
-    """Eq. (13) for any n: tau = (I_m qddot + D qdot + F_c sgn(qdot) - u) / r (N), with L' = J Xdot, L'' = J Xddot + Jdot Xdot."""
+    """Eq. (13) for any n: tau = (I_m qddot + D qdot + F_c sgn(qdot) - u) / r (N), L'' = J Xddot + Jdot Xdot."""
     r = dyn[RADIUS]
     Im = dyn[ACT_INERTIA]
     D = dyn[ACT_DAMPING]
@@ -430,7 +430,7 @@ def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def cable_tensions_rates(Xddot, u, J, rates, dyn, tension):
-    """Eq. (13) from the rates :func:`plant_rhs` stores: rates[i] = (L'_i, (dJ/dt Xdot)_i), L'' = J Xddot + rates[:, 1]."""
+    """Eq. (13) from the rates plant_rhs stores: rates[i] = (L'_i, (dJ/dt Xdot)_i); L'' = J Xddot + rates[:, 1]."""
     r = dyn[RADIUS]
     Im = dyn[ACT_INERTIA]
     D = dyn[ACT_DAMPING]
@@ -473,7 +473,7 @@ class SpatialWork:
         )  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def plant_derivative_kernel(
     y, u, wext, geom, dyn, dy, R, lengths, units, arms, J, Jdot, Mp, bias, Meq, heq, qbias, rhs, Lw
 ):  # fmt: skip
@@ -525,22 +525,20 @@ def _sym3_inverse(a00, a01, a02, a11, a12, a22):
     return det, c00 * inv, c01 * inv, c02 * inv, c11 * inv, c12 * inv, c22 * inv
 
 
-@njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
-    """dy/dt (13,) of the plant state y = (p, q, v, omega): :func:`plant_derivative_kernel` fused for speed.
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _equivalent_system(X, V, u, wext, geom, dyn, J, rates, Jdot, rows):
+    """M_eq and J^T u - h_eq at pose X (7,), twist V (6,), in scalars (:func:`plant_rhs`, :func:`equivalent_model`).
 
-    Same equations (module docstring), written in scalars: one pass over the cables builds J (written
-    to ``J``), the length rate L'_i = u_i . l'_i and (dJ/dt Xdot)_i in closed form (below; written to
-    ``rates`` (m, 2) for :func:`cable_tensions_rates`; the dJ/dt rows themselves are not formed),
-    the sums J^T J, J^T u and J^T qbias; the rigid body's terms follow in closed form, and M_eq X'' = J^T u - h_eq is solved
-    by 3x3 blocks (cofactor inverse of the translational block, then of its Schur complement:
-    two divisions, no square roots). Returns min(det of the block, det of the Schur complement)
-    (<= 0: M_eq not positive definite, dy not valid).
+    One pass over the cables builds J (written to ``J``), the length rate L'_i = u_i . l'_i and
+    (dJ/dt Xdot)_i in closed form (written to ``rates`` (m, 2)), and the sums J^T J, J^T u and
+    J^T qbias; the rigid body's terms follow in closed form. ``rows`` (a constant of the caller)
+    also writes the dJ/dt rows into ``Jdot`` (m, 6). Returns the 27 scalars (A, B, C, e) of
+    M_eq = [[A, B], [B^T, C]] (A, C symmetric, upper triangles) and e = J^T u - h_eq.
     """
-    px, py, pz = y[0], y[1], y[2]
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    vx, vy, vz = y[7], y[8], y[9]
-    wx, wy, wz = y[10], y[11], y[12]
+    px, py, pz = X[0], X[1], X[2]
+    qw, qx, qy, qz = X[3], X[4], X[5], X[6]
+    vx, vy, vz = V[0], V[1], V[2]
+    wx, wy, wz = V[3], V[4], V[5]
     s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     r00 = 1.0 - s * (qy * qy + qz * qz)
     r01 = s * (qx * qy - qw * qz)
@@ -602,6 +600,16 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
         J[i, 5] = -cz
         rates[i, 0] = Ld
         rates[i, 1] = Jdx
+        if rows:  # the dJ/dt rows (jacobian_rate_kernel's formula), for the nominal model's head
+            dux = (dlx - ux * Ld) * inv_L
+            duy = (dly - uy * Ld) * inv_L
+            duz = (dlz - uz * Ld) * inv_L
+            Jdot[i, 0] = -dux
+            Jdot[i, 1] = -duy
+            Jdot[i, 2] = -duz
+            Jdot[i, 3] = -((dry * uz - drz * uy) + (rby * duz - rbz * duy))
+            Jdot[i, 4] = -((drz * ux - drx * uz) + (rbz * dux - rbx * duz))
+            Jdot[i, 5] = -((drx * uy - dry * ux) + (rbx * duy - rby * dux))
         qdot = Ld * inv_r
         qb = k * Jdx + D * qdot
         if Fc != 0.0:
@@ -634,7 +642,7 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
         f3 -= cx * t
         f4 -= cy * t
         f5 -= cz * t
-    keep = J.shape[0] + rates.shape[0] + u.shape[0] + geom.shape[0]  # noqa: F841 (see dynamics.plant_rhs)
+    keep = J.shape[0] + rates.shape[0] + Jdot.shape[0] + u.shape[0] + geom.shape[0]  # noqa: F841 (see dynamics.plant_rhs)
     # rigid body (rigid_body): r_c = R c, I_G,w = R I_G R^T, centripetal, gyroscopic and gravity terms
     mass = dyn[MASS]
     ccx, ccy, ccz = dyn[COM], dyn[COM + 1], dyn[COM + 2]
@@ -707,6 +715,61 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
     d11 = r * (i11 + mass * (rr - ry * ry)) + k * s44
     d12 = r * (i12 - mass * ry * rz) + k * s45
     d22 = r * (i22 + mass * (rr - rz * rz)) + k * s55
+    return (
+        a00, a01, a02, a11, a12, a22,
+        c00, c01, c02, c10, c11, c12, c20, c21, c22,
+        d00, d01, d02, d11, d12, d22,
+        e0, e1, e2, e3, e4, e5,
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def equivalent_model(X, Xdot, geom, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq):
+    """J, dJ/dt (m, 6), M_eq (6, 6) and h_eq (6,) (no external wrench) at pose X (7,), twist Xdot (6,), in one pass.
+
+    The same values as :func:`cable_geometry`, :func:`jacobian_rate_kernel`, :func:`rigid_body`,
+    :func:`equivalent_mass` and :func:`equivalent_bias` (up to rounding; a test compares them),
+    from the scalar code of :func:`plant_rhs` (:func:`_equivalent_system` with u = 0, w_ext = 0,
+    so its right-hand side is -h_eq). ``zero_u`` (m,), ``zero_w`` (6,) are zeros; ``rates`` (m, 2)
+    receives (L'_i, (dJ/dt Xdot)_i).
+    """
+    (
+        a00, a01, a02, a11, a12, a22,
+        c00, c01, c02, c10, c11, c12, c20, c21, c22,
+        d00, d01, d02, d11, d12, d22,
+        e0, e1, e2, e3, e4, e5,
+    ) = _equivalent_system(X, Xdot, zero_u, zero_w, geom, dyn, J, rates, Jdot, True)  # fmt: skip
+    Meq[0, 0], Meq[0, 1], Meq[0, 2], Meq[1, 1], Meq[1, 2], Meq[2, 2] = a00, a01, a02, a11, a12, a22
+    Meq[0, 3], Meq[0, 4], Meq[0, 5] = c00, c01, c02
+    Meq[1, 3], Meq[1, 4], Meq[1, 5] = c10, c11, c12
+    Meq[2, 3], Meq[2, 4], Meq[2, 5] = c20, c21, c22
+    Meq[3, 3], Meq[3, 4], Meq[3, 5], Meq[4, 4], Meq[4, 5], Meq[5, 5] = d00, d01, d02, d11, d12, d22
+    for a in range(6):
+        for b in range(a + 1, 6):
+            Meq[b, a] = Meq[a, b]
+    heq[0], heq[1], heq[2], heq[3], heq[4], heq[5] = -e0, -e1, -e2, -e3, -e4, -e5
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
+    """dy/dt (13,) of the plant state y = (p, q, v, omega): :func:`plant_derivative_kernel` fused for speed.
+
+    Same equations (module docstring), written in scalars (:func:`_equivalent_system`: J into ``J``,
+    the rates (L'_i, (dJ/dt Xdot)_i) into ``rates`` (m, 2) for :func:`cable_tensions_rates`; the
+    dJ/dt rows are not formed); M_eq X'' = J^T u - h_eq is solved by 3x3 blocks (cofactor inverse
+    of the translational block, then of its Schur complement: two divisions, no square roots).
+    Returns min(det of the block, det of the Schur complement) (<= 0: M_eq not positive definite,
+    dy not valid).
+    """
+    (
+        a00, a01, a02, a11, a12, a22,
+        c00, c01, c02, c10, c11, c12, c20, c21, c22,
+        d00, d01, d02, d11, d12, d22,
+        e0, e1, e2, e3, e4, e5,
+    ) = _equivalent_system(y, y[7:13], u, wext, geom, dyn, J, rates, rates, False)  # fmt: skip
+    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+    vx, vy, vz = y[7], y[8], y[9]
+    wx, wy, wz = y[10], y[11], y[12]
     # block solve: x2 = S^-1 (e2 - B^T A^-1 e1), x1 = A^-1 (e1 - B x2), S = C - B^T A^-1 B
     detA, p00, p01, p02, p11, p12, p22 = _sym3_inverse(a00, a01, a02, a11, a12, a22)
     # W = A^-1 B

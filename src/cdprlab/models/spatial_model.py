@@ -44,8 +44,8 @@ from cdprlab.models.spatial import (
     cable_tensions_rates,
     equivalent_bias,
     equivalent_mass,
+    equivalent_model,
     gravity_wrench,
-    jacobian_rate_kernel,
     normalize_quaternion,
     quat_to_matrix,
     rigid_body,
@@ -135,16 +135,10 @@ def state_error(ref, y, err):
 
 @njit(**JIT)
 def nominal_full(X, Xdot, model):
-    """J(X), dJ/dt, M_eq and h_eq of the nominal robot at the measured state (no external wrench)."""
+    """J(X), dJ/dt, M_eq and h_eq of the nominal robot at the measured state (no external wrench), in one fused
+    pass (cdprlab.models.spatial.equivalent_model)."""
     Meq, heq, J, Jdot, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_JDOT], model[M_DYN]
-    geom, R, lengths, units, arms, Mp, bias, qbias, zero, omega = model[7:17]
-    cable_geometry(X, geom, R, lengths, units, arms, J)
-    jacobian_rate_kernel(Xdot, lengths, units, arms, Jdot)
-    for a in range(3):
-        omega[a] = Xdot[3 + a]
-    rigid_body(R, omega, dyn, Mp, bias)
-    equivalent_mass(J, Mp, dyn, Meq)
-    equivalent_bias(Xdot, J, Jdot, bias, zero, dyn, heq, qbias)
+    equivalent_model(X, Xdot, model[7], dyn, model[19], model[15], J, model[18], Jdot, Meq, heq)
 
 
 @njit(**JIT)
@@ -239,7 +233,9 @@ def allocate_spatial_r2(data, model, Xdot, v, u, t, events, counters):
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
     H, V, beta, N, Rm, zc, tau_p, P0, P1 = data[11:20]
-    status, viol = allocate_r2(data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31])
+    status, viol = allocate_r2(
+        data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31]
+    )
     return _torques(data, status, viol, u, t, events, counters)
 
 
@@ -361,6 +357,7 @@ class SpatialModel:
         info = np.array([robot.drum_radius, 1.0 if constant else 0.0, float(self.positions)])
         data: tuple[Any, ...] = (Meq, heq, J, Jdot, gravity, info, dyn)
         data = data + (geom, R, lengths, units, arms, Mp, bias, np.empty(m), np.zeros(6), np.empty(3), np.empty(4))
+        data = data + (np.empty((m, 2)), np.zeros(m))  # equivalent_model's rates and zero drum torques
         step = "nominal_constant" if constant else "nominal_full"
         return Built({"nominal": f"{__name__}:{step}"}, data, {"constant": constant})
 
