@@ -22,6 +22,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from benchmarks.spatial_roles import run as role_rows
 from cdprlab.experiment import load_experiment
 from cdprlab.simulation import simulate
 
@@ -103,7 +104,7 @@ def run(quick: bool) -> list[Row]:
     return rows
 
 
-SUITE = [run]
+SUITE = [run, role_rows]  # the per-role costs beside (benchmarks.spatial_roles)
 
 
 def main(argv: list[str] | None = None) -> int:

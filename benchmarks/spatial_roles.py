@@ -2,12 +2,15 @@
 
 Each role's compiled step (the same functions the generated loop imports) is called on the states
 of a recorded run of the preset, in a compiled driver loop, and timed from Python (this thread's CPU
-time, minimum over the repeats, ns per call). Rows: sense + reference + pose_error, nominal, control, allocate, one
-plant derivative (plant_rhs), plant_tensions, and the whole loop per control step with 1 plant
-sub-step for scale. The role times are measured on the recorded trajectory replayed (the
-allocation meets the same active sets as in the run); they add up to less than the loop
-(the loop's own bookkeeping: metrics, recorder, tension monitor, RK4 stages).
-Run: ``python -m benchmarks.spatial_roles [--quick]`` (also part of ``python -m benchmarks``).
+time, minimum over the repeats, ns per call). Rows: reference + pose_error, nominal, control, allocate,
+one plant derivative (plant_rhs), plant_tensions, and the whole loop per control step with 1 and with 10
+plant sub-steps (CPU time of the loop call, fresh arrays per run). The role times are measured on the
+recorded trajectory replayed (the allocation meets the same active sets as in the run); they add up to
+less than the loop (the loop's own bookkeeping: metrics, recorder, tension monitor, RK4 stages).
+CPU time rather than the wall clock because the machine is shared: a descheduled thread does not count.
+Run: ``python -m benchmarks.spatial_roles [--quick]`` (also part of ``python -m benchmarks``, beside
+benchmarks.spatial_loop). To compare with an older tree, run this file with that tree's ``src`` first on
+``PYTHONPATH`` (it only imports the steps the experiment builds), alternating the two.
 """
 
 from __future__ import annotations
@@ -85,7 +88,6 @@ def role_costs(repeats: int = 5) -> dict[str, float]:
     """{role: ns per call (min over repeats)} on the recorded states of ipanema3-helix (1 sub-step)."""
     exp = load_experiment("ipanema3-helix")
     res = simulate(exp)
-    loop_ns = res.wall_time / exp.simulation.n_steps * 1e9
     run = build_run(exp)
     c = run.components
     steps: dict[str, str] = {}
@@ -125,8 +127,24 @@ def role_costs(repeats: int = 5) -> dict[str, float]:
     both = _best(lambda: _plant(prhs, pten, Y, U, w, pdata, dy, tau, True), repeats)
     out["plant_tensions"] = max(both - out["plant_rhs (one derivative)"], 0.0)
     per = {k: v / N * 1e9 for k, v in out.items()}
-    per["whole loop per control step (1 sub-step)"] = loop_ns
+    per.update(loop_cpu(repeats))
     return per
+
+
+def loop_cpu(repeats: int) -> dict[str, float]:
+    """{name: ns} the whole loop per control step with 1 and 10 plant sub-steps, CPU time, min over repeats."""
+    out = {}
+    for sub in (1, 10):
+        exp = load_experiment("ipanema3-helix", {"simulation.plant_substeps": sub})
+        simulate(exp)  # load or compile
+        best = np.inf
+        for _ in range(repeats):
+            run = build_run(exp)  # fresh state and arrays for every run
+            t0 = time.thread_time()
+            run.loop(*run.args)
+            best = min(best, time.thread_time() - t0)
+        out[f"whole loop per control step, {sub} plant sub-step(s), CPU time"] = best / exp.simulation.n_steps * 1e9
+    return out
 
 
 def run(quick: bool) -> list[Row]:
