@@ -41,10 +41,11 @@ from cdprlab.models.spatial import (
     NSTATE,
     cable_geometry,
     cable_tensions,
+    cable_tensions_rates,
     equivalent_bias,
     equivalent_mass,
+    equivalent_model,
     gravity_wrench,
-    jacobian_rate_kernel,
     normalize_quaternion,
     quat_to_matrix,
     rigid_body,
@@ -63,12 +64,11 @@ def plant_rhs(y, u, w, plant, dy):
 
 @njit(**JIT)
 def plant_tensions(y, dy, u, plant, tau):
-    """Eq. (13) at state y with derivative dy, from the J and dJ/dt of the last plant_rhs call."""
-    dyn, J, Jdot, vel, accel = plant[1], plant[2], plant[3], plant[4], plant[5]
+    """Eq. (13) at state y with derivative dy, from the J and the rates (L', dJ/dt Xdot) of the last plant_rhs call."""
+    dyn, J, rates, accel = plant[1], plant[2], plant[3], plant[5]
     for a in range(6):
-        vel[a] = y[7 + a]
         accel[a] = dy[7 + a]
-    cable_tensions(vel, accel, u, J, Jdot, dyn, tau)
+    cable_tensions_rates(accel, u, J, rates, dyn, tau)
 
 
 @njit(**JIT)
@@ -135,16 +135,10 @@ def state_error(ref, y, err):
 
 @njit(**JIT)
 def nominal_full(X, Xdot, model):
-    """J(X), dJ/dt, M_eq and h_eq of the nominal robot at the measured state (no external wrench)."""
+    """J(X), dJ/dt, M_eq and h_eq of the nominal robot at the measured state (no external wrench), in one fused
+    pass (cdprlab.models.spatial.equivalent_model)."""
     Meq, heq, J, Jdot, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_JDOT], model[M_DYN]
-    geom, R, lengths, units, arms, Mp, bias, qbias, zero, omega = model[7:17]
-    cable_geometry(X, geom, R, lengths, units, arms, J)
-    jacobian_rate_kernel(Xdot, lengths, units, arms, Jdot)
-    for a in range(3):
-        omega[a] = Xdot[3 + a]
-    rigid_body(R, omega, dyn, Mp, bias)
-    equivalent_mass(J, Mp, dyn, Meq)
-    equivalent_bias(Xdot, J, Jdot, bias, zero, dyn, heq, qbias)
+    equivalent_model(X, Xdot, model[7], dyn, model[19], model[15], J, model[18], Jdot, Meq, heq)
 
 
 @njit(**JIT)
@@ -171,8 +165,9 @@ def nominal_constant(X, Xdot, model):
 
 @njit(**JIT)
 def _wrench(data, model, Xdot, v):
-    """The wrench the cables must apply for v, into data[4]; tau0 into data[5]."""
-    AT, wv, tau0, xdd, rhs, Lw, zero = data[3], data[4], data[5], data[6], data[7], data[8], data[9]
+    """The wrench the cables must apply for v, into data[4]; tau0 into data[5]; A = (A^T)^T = -J (m, n) into data[3]
+    (stored C-contiguous, so the kernels' A^T is its transposed view and the QR reads A row by row)."""
+    A, wv, tau0, xdd, rhs, Lw, zero = data[3], data[4], data[5], data[6], data[7], data[8], data[9]
     Meq, heq, J, Jdot, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_JDOT], model[M_DYN]
     n = heq.shape[0]
     m = J.shape[0]
@@ -184,7 +179,7 @@ def _wrench(data, model, Xdot, v):
     for a in range(n):
         s = 0.0
         for i in range(m):
-            AT[a, i] = -J[i, a]
+            A[i, a] = -J[i, a]
             s += J[i, a] * tau0[i]
         wv[a] = v[a] / radius - s
 
@@ -217,8 +212,8 @@ def allocate_spatial_r0(data, model, Xdot, v, u, t, events, counters):
     """r = 0: the unique tensions (cdprlab.allocation.allocate_r0)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p = data[11:18]
-    status, viol = allocate_r0(data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p)
+    H, V, beta, N, Rm, zc, tau_p = data[11:18]
+    status, viol = allocate_r0(data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
     return _torques(data, status, viol, u, t, events, counters)
 
 
@@ -227,18 +222,20 @@ def allocate_spatial_r1(data, model, Xdot, v, u, t, events, counters):
     """r = 1: closed form (cdprlab.allocation.allocate_r1)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p = data[11:18]
-    status, viol = allocate_r1(data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p)
+    H, V, beta, N, Rm, zc, tau_p = data[11:18]
+    status, viol = allocate_r1(data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
     return _torques(data, status, viol, u, t, events, counters)
 
 
 @njit(**JIT)
 def allocate_spatial_r2(data, model, Xdot, v, u, t, events, counters):
-    """r = 2: the feasible polygon (cdprlab.allocation.allocate_r2)."""
+    """r = 2: the feasible polygon, warm-started from the last step's active set (cdprlab.allocation.allocate_r2)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p, P0, P1 = data[11:20]
-    status, viol = allocate_r2(data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p, P0, P1)
+    H, V, beta, N, Rm, zc, tau_p, P0, P1 = data[11:20]
+    status, viol = allocate_r2(
+        data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31]
+    )
     return _torques(data, status, viol, u, t, events, counters)
 
 
@@ -247,10 +244,10 @@ def allocate_spatial_qp(data, model, Xdot, v, u, t, events, counters):
     """r > 2: the dual active-set QP (cdprlab.allocation.allocate_qp)."""
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
-    H, V, beta, Q, Rm, zc, tau_p = data[11:18]
+    H, V, beta, N, Rm, zc, tau_p = data[11:18]
     C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act = data[20:31]
     status, viol = allocate_qp(
-        data[3], data[4], lo, hi, tol, data[10], H, V, beta, Q, Rm, zc, tau_p,
+        data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p,
         C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act,
     )  # fmt: skip
     return _torques(data, status, viol, u, t, events, counters)
@@ -284,9 +281,9 @@ class SpatialAllocator:
         radius = float(model[M_DYN][16])  # cdprlab.models.spatial.RADIUS
         opts = np.array([default_tolerance(lo, hi), 1.0 if self.stop else 0.0, float(m - n), radius])
         work = AllocationWork(n, m)
-        data: tuple[Any, ...] = (opts, lo, hi, np.empty((n, m)), np.empty(n), np.empty(m), np.empty(n))
+        data: tuple[Any, ...] = (opts, lo, hi, np.empty((m, n)), np.empty(n), np.empty(m), np.empty(n))
         data = data + (np.empty(n), np.empty((n, n)), np.zeros(m), work.tau, *work.qr(), work.P0, work.P1)
-        data = data + work.qp()
+        data = data + work.qp() + (work.warm,)
         step = STRATEGIES.get(m - n, "allocate_spatial_qp")
         return Built({"allocate": f"{__name__}:{step}"}, data, {"strategy": f"{step}, r = {m - n}"})
 
@@ -327,7 +324,7 @@ class SpatialModel:
         top = a[:, 2].max()
         floor = robot.frame_floor
         box = np.array([a[:, 0].min(), a[:, 0].max(), a[:, 1].min(), a[:, 1].max(), floor, top])
-        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 6)), np.empty(6), np.empty(6), box)
+        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
         steps = {
             "plant_rhs": f"{__name__}:plant_rhs",
             "plant_tensions": f"{__name__}:plant_tensions",
@@ -360,6 +357,7 @@ class SpatialModel:
         info = np.array([robot.drum_radius, 1.0 if constant else 0.0, float(self.positions)])
         data: tuple[Any, ...] = (Meq, heq, J, Jdot, gravity, info, dyn)
         data = data + (geom, R, lengths, units, arms, Mp, bias, np.empty(m), np.zeros(6), np.empty(3), np.empty(4))
+        data = data + (np.empty((m, 2)), np.zeros(m))  # equivalent_model's rates and zero drum torques
         step = "nominal_constant" if constant else "nominal_full"
         return Built({"nominal": f"{__name__}:{step}"}, data, {"constant": constant})
 
