@@ -252,6 +252,9 @@ class Experiment:
     drives: Drives = Drives()
     name: str = "experiment"
     source: str = ""
+    #: the true plant's cables (cdprlab.models.cable_plant): the robot file's [cables] under the
+    #: experiment's; the controller's nominal model keeps ideal cables
+    cables: Any = None
 
     @property
     def true_robot(self) -> Robot:
@@ -272,13 +275,24 @@ class Experiment:
             "simulation": config.to_mapping(self.simulation),
             "sensing": config.to_mapping(self.sensing),
             "drives": config.to_mapping(self.drives),
-        }
+        } | ({"cables": self.cables.to_mapping()} if self.cables is not None else {})
 
     def to_toml(self) -> str:
         return config.dumps_toml(self.to_mapping())
 
     def with_overrides(self, overrides: dict[str, Any]) -> Experiment:
         touched = {key.split(".")[0] for key in overrides or {}}
+        if "cables" in touched and not touched & {"robot", "uncertainty"}:  # the true plant's cables alone
+            from cdprlab.models.cable_plant import merge_tables, settings_from_mapping
+
+            table = {k.split(".", 1)[1]: v for k, v in overrides.items() if k.split(".")[0] == "cables"}
+            current = self.cables.to_mapping() if self.cables is not None else {}
+            cables = settings_from_mapping(merge_tables(current, table), self.source)
+            if not cables.ideal and getattr(self.robot, "kind", "planar") != "spatial":
+                raise ConfigError(self.source, "cables.model", "the cable plants exist for spatial robots only")
+            rest = {k: v for k, v in overrides.items() if k.split(".")[0] != "cables"}
+            exp = dataclasses.replace(self, cables=cables)
+            return exp.with_overrides(rest) if rest else exp
         if touched & {"robot", "uncertainty"} or not touched <= set(SECTIONS):
             data = apply_overrides(self.to_mapping(), overrides, self.source)
             return experiment_from_mapping(data, self.source, None)
@@ -314,6 +328,7 @@ SECTIONS = (
     "simulation",
     "sensing",
     "drives",
+    "cables",
 )
 
 
@@ -408,6 +423,7 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     robot_path, robot_source = resolve_robot(base, source, "robot.base")
     base_data = config.read_toml(robot_path)
     base_data.setdefault("name", robot_path.stem)
+    robot_cables = base_data.pop("cables", None)
     spatial = base_data.get("kind", "planar") == "spatial"
     robot_class = SpatialRobot if spatial else Robot
     unknown_robot = sorted(set(robot_data) - {f.name for f in dataclasses.fields(robot_class)})
@@ -432,6 +448,7 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
         **sections,
         name=name,
         source=source,
+        cables=_build_cables(robot_cables, data.get("cables"), robot_source, source, spatial),
     )
     true = exp.true_robot
     from cdprlab.robot import validate_robot, validate_spatial_robot
@@ -441,6 +458,23 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     _check_start(exp)
     _check_hold(exp)
     return exp
+
+
+def _build_cables(robot_table: Any, exp_table: Any, robot_source: str, source: str, spatial: bool) -> Any:
+    """The true plant's cable settings: the robot file's [cables] (checked in that file), then the
+    experiment's [cables] on top (checked in the experiment); None when both are absent."""
+    from cdprlab.models.cable_plant import merge_tables, settings_from_mapping
+
+    if robot_table is None and exp_table is None:
+        return None
+    if robot_table is not None:
+        settings_from_mapping(robot_table, robot_source)
+    settings = settings_from_mapping(merge_tables(robot_table, exp_table), source if exp_table else robot_source)
+    if not settings.ideal and not spatial:
+        key_source = source if exp_table and "model" in exp_table else robot_source
+        problem = f"the {settings.model!r} cable plant exists for spatial robots only"
+        raise ConfigError(key_source, "cables.model", problem)
+    return settings
 
 
 def _build_controller(data: dict[str, Any], source: str, base_dir: Path | None) -> Controller:

@@ -80,7 +80,7 @@ def build_run(experiment: Experiment) -> Run:
     nominal_robot, true_robot = exp.robot, exp.true_robot
     m = nominal_robot.cables
     seeds = np.random.SeedSequence(sim.seed).spawn(3)  # disturbance, measurement noise, encoder phases
-    plant = model.plant(true_robot)
+    plant = _true_plant(exp, model, true_robot, X0)
     if n == 3:
         constant, _ = model_jacobian(exp.controller, nominal_robot)
         alloc: Any = Allocator(
@@ -101,7 +101,7 @@ def build_run(experiment: Experiment) -> Run:
         raise ConfigError(exp.source, f"controller.{exc.key}" if exc.key else "controller", exc.problem) from None
     c = {
         "plant": plant,
-        "integrator": RK4().build(model.state_size),
+        "integrator": RK4().build(plant.info.get("state_size", model.state_size)),
         "sensor": _sensor(exp, model, X0, seeds),
         "reference": reference,
         "disturbance": disturbance,
@@ -154,12 +154,40 @@ def build_run(experiment: Experiment) -> Run:
     acc[A_TMIN] = np.inf
     acc[A_TMAX] = -np.inf
     args = (
-        steps, dt, sim.substeps, sim.record_every, model.initial_state(X0), bus,
+        steps, dt, sim.substeps, sim.record_every, plant.info.get("initial_state", model.initial_state(X0)), bus,
         c["plant"].data, c["integrator"].data, c["sensor"].data, c["reference"].data, c["disturbance"].data,
         c["nominal"].data, c["controller"].data, c["allocator"].data, c["drives"].data, monitor,
         tuple(rec.values()), acc, np.zeros((sim.max_events, 4)), np.zeros(NCOUNT),
     )  # fmt: skip
     return Run(compiled_loop(roles), args, rec, c)
+
+
+def _true_plant(exp: Experiment, model, true_robot, X0) -> Built:
+    """The model's ideal-cable plant, or the cable plant of the experiment's [cables] (true plant only)."""
+    if exp.cables is None or exp.cables.ideal:
+        return model.plant(true_robot)
+    from cdprlab.models.cable_plant import build_cable_plant
+
+    return build_cable_plant(true_robot, exp.cables, X0, exp.simulation, exp.source)
+
+
+def _cable_info(result: Result, plant: Built) -> None:
+    """The cable plant's facts in result.info and its slack intervals as ``cable-slack`` events."""
+    if "cable_model" not in plant.info:
+        return
+    from cdprlab.models.cable_plant import slack_events
+
+    info = plant.info
+    result.info["cable_model"] = info["cable_model"]
+    if "cable_omega" in info:
+        result.info["cable_omega"] = np.asarray(info["cable_omega"]).tolist()
+        result.info["cable_rk4_max_step"] = float(info["rk4_max_step"])
+    t_end = float(result.t[-1]) if result.t.size else 0.0
+    t_end = result.counters.get("steps", 0) * result.experiment.simulation.dt if result.counters else t_end
+    events, dropped = slack_events(plant, t_end)
+    result.events.extend(events)
+    result.info["cable_slack_intervals"] = len(events)
+    result.info["cable_slack_dropped"] = dropped
 
 
 def _spatial_components(exp: Experiment, model) -> tuple[Any, Built, Built]:
@@ -295,6 +323,7 @@ def simulate(experiment: Experiment, check: bool = False) -> Result:
     acc, events, counters = run.args[-3], run.args[-2], run.args[-1]
     result = _make_result(experiment, run.rec, got, events, counters, acc, wall)
     result.info["load_time"] = start - loaded
+    _cable_info(result, run.components["plant"])
     _measurements(result, run.components["sensor"], int(counters[COUNTER_NAMES.index("steps")]))
     return result
 

@@ -73,6 +73,7 @@ DIVERGENCE_REASONS = {
     # M_eq = r M + (I_m / r) J^T J is positive definite for any J, so in practice this catches a
     # NaN in the model; a rank-deficient J(X) is not detected here (the frame check is the guard)
     3: "non-finite or singular M_eq (det M_eq not > 0)",
+    4: "a cable model's solver failed (catenary Newton: no solution or not converged)",
 }
 # metric sums over every control sample: the scalars, then one sum of e_c^2 per pose-error
 # channel c (n of them), then the sample count; names in cdprlab.metrics.accumulator_names

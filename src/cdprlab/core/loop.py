@@ -160,6 +160,7 @@ def control_step(t, meas, state):
 _KERNEL_MODULES = ("core", "models", "control", "fractional")
 _KERNEL_FILES: tuple[str, ...] = ("dynamics.py", "kinematics.py", "tension.py", "trajectory.py", "disturbance.py")
 _KERNEL_FILES += ("jit.py", "allocation.py", "spatial_paths.py", "sensing.py", "sensors.py", "drives.py")
+_KERNEL_FILES += ("cables.py",)  # the cable plant's per-cable kernels (cdprlab.models.cable_plant)
 
 
 def cache_folder() -> Path:

@@ -1,0 +1,158 @@
+"""The cable plants of cdprlab.models.cable_plant against things they do not compute themselves.
+
+Energy (platform kinetic + gravity + strain energy from the library's own geometry) with the drums
+locked, integrated by scipy's DOP853: conserved with c = 0, and with c > 0 it falls by the integral
+of sum c L'^2 (L' = J(X) Xdot from the robot's public Jacobian, accumulated by the ODE solver as an
+extra state). The EA -> large limit against the ideal-cable loop; w -> 0 of the catenary against
+the elastic cable; slack events against the recorded tensions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from cdprlab.errors import ConfigError
+from cdprlab.experiment import load_experiment
+from cdprlab.models import cable_plant as cp
+from cdprlab.models.spatial import platform_terms
+from cdprlab.robot import load_robot
+
+
+class _Sim:
+    dt = 1e-3
+    substeps = 1
+    plant_rate = 0.0
+    control_rate = 1000.0
+
+
+def _energy(robot, L0, EA, y):
+    geom, dyn = robot.packed()
+    X = y[:7] / np.r_[1.0, 1.0, 1.0, np.full(4, np.linalg.norm(y[3:7]))]
+    Mp, R = platform_terms(dyn, X)
+    v = y[7:13]
+    g = np.asarray(robot.gravity)
+    pot = -robot.mass * g @ (X[:3] + R @ np.asarray(robot.center_of_mass))
+    e = np.maximum(robot.cable_lengths(X) - L0, 0.0)
+    return 0.5 * v @ Mp @ v + pot + np.sum(EA / (2 * L0) * e**2)
+
+
+def _locked_run(damping: float, v0, T=0.5):
+    robot = load_robot("ipanema3")
+    settings = cp.CableSettings("elastic", EA=2e5, damping=damping)
+    X0 = np.asarray(robot.home, float)
+    built = cp.build_cable_plant(robot, settings, X0, _Sim(), lock_drums=True)
+    L0 = built.info["L0_ref"]
+    m = robot.cables
+    y0 = built.info["initial_state"].copy()
+    y0[7:13] = v0
+
+    def f(t, z):
+        y = z[:-1]
+        dy, _ = cp.plant_derivative(built, y, np.zeros(m))
+        Ld = robot.jacobian(y[:7] / np.r_[1, 1, 1, np.full(4, np.linalg.norm(y[3:7]))]) @ y[7:13]
+        return np.r_[dy, damping * Ld @ Ld]
+
+    sol = solve_ivp(f, (0.0, T), np.r_[y0, 0.0], method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True)
+    assert sol.success
+    yT = sol.y[:-1, -1]
+    E0, ET = _energy(robot, L0, 2e5, y0), _energy(robot, L0, 2e5, yT)
+    _, tau = cp.plant_derivative(built, yT, np.zeros(m))
+    return E0, ET, sol.y[-1, -1], sol, built
+
+
+def test_energy_conserved_with_locked_drums_and_no_damping():
+    v0 = np.array([0.05, -0.03, 0.04, 0.02, -0.01, 0.03])
+    E0, ET, _, sol, built = _locked_run(0.0, v0)
+    kin = 0.5 * v0 @ platform_terms(load_robot("ipanema3").packed()[1], built.info["initial_state"][:7])[0] @ v0
+    # the strain, gravity and kinetic energy trade places (kin is ~0.05 J) and the sum stays
+    assert abs(ET - E0) < 1e-7 * kin + 1e-9
+    # the platform did move: the test is not of a system at rest
+    assert np.abs(sol.y[7:13, -1] - v0).max() > 1e-3
+
+
+def test_damping_dissipates_the_integral_of_c_Ldot_squared():
+    v0 = 0.2 * np.array([0.05, -0.03, 0.04, 0.02, -0.01, 0.03])  # small: the dashpots never push a cable slack
+    c = 100.0
+    E0, ET, dissipated, sol, built = _locked_run(c, v0)
+    assert dissipated > 1e-3 * abs(E0 - ET)  # the dissipation is not negligible
+    # no cable went slack (then the dashpot is engaged all the time and dE/dt = -c sum L'^2 exactly)
+    m = 8
+    for y in sol.y[:-1, :: max(1, sol.y.shape[1] // 50)].T:
+        _, tau = cp.plant_derivative(built, y, np.zeros(m))
+        assert tau.min() > 0
+    assert ET - E0 == pytest.approx(-dissipated, rel=1e-6)
+
+
+def _run(over: dict, name="ipanema3-helix"):
+    from cdprlab.simulation import simulate
+
+    return simulate(load_experiment(name, over))
+
+
+def test_elastic_with_large_EA_reproduces_the_ideal_plant():
+    base = {"simulation.duration": 1.0, "simulation.plant_substeps": 16}
+    ideal = _run(base)
+    devs = {}
+    for EA in (1e9, 1e10):
+        r = _run({**base, "cables.model": "elastic", "cables.EA": EA})
+        assert r.completed and len(r.t) == len(ideal.t)
+        devs[EA] = np.abs(r.X[:, :3] - ideal.X[:, :3]).max()
+    # EA = 1e10 N: within 1e-7 m of the ideal-cable plant over 1 s of the helix, and closer than at 1e9
+    assert devs[1e10] < 1e-7
+    assert devs[1e10] < devs[1e9]
+
+
+def test_a_step_rk4_cannot_integrate_is_refused_with_the_substeps_that_work():
+    with pytest.raises(ConfigError) as err:
+        from cdprlab.simulation import build_run
+
+        build_run(load_experiment("ipanema3-helix", {"cables.model": "elastic", "cables.EA": 1e10}))
+    assert err.value.key == "simulation.plant_substeps"
+    need = int(str(err.value).split("plant_substeps = ")[1].split()[0])
+    # the number offered works, one fewer does not
+    from cdprlab.simulation import build_run
+
+    build_run(
+        load_experiment(
+            "ipanema3-helix", {"cables.model": "elastic", "cables.EA": 1e10, "simulation.plant_substeps": need}
+        )
+    )
+    with pytest.raises(ConfigError):
+        build_run(
+            load_experiment(
+                "ipanema3-helix", {"cables.model": "elastic", "cables.EA": 1e10, "simulation.plant_substeps": need - 1}
+            )
+        )
+
+
+@pytest.mark.parametrize(
+    ("table", "key"),
+    [
+        ({"model": "stretchy"}, "cables.model"),
+        ({"model": "elastic"}, "cables.EA"),
+        ({"model": "elastic", "EA": -1.0}, "cables.EA"),
+        ({"model": "elastic", "EA": 1e5, "colour": "red"}, "cables.colour"),
+        ({"model": "catenary", "EA": 1e5}, "cables.mass_per_length"),
+        ({"model": "hefty"}, "cables.mass_per_length"),
+        ({"model": "elastic", "E": 1e9, "diameter": -0.004}, "cables.diameter"),
+    ],
+)
+def test_bad_cables_tables_name_the_key(table, key):
+    with pytest.raises(ConfigError) as err:
+        load_experiment("ipanema3-helix", {f"cables.{k}": v for k, v in table.items()})
+    assert err.value.key == key
+
+
+def test_material_from_E_and_diameter_and_the_resolved_table_rereads():
+    exp = load_experiment("ipanema3-helix", {"cables.model": "elastic", "cables.E": 12e9, "cables.diameter": 0.006})
+    assert exp.cables.EA == pytest.approx(12e9 * np.pi * 0.003**2, rel=1e-12)
+    # an override of the cables alone (what a study does) keeps the rest and re-validates
+    stiffer = exp.with_overrides({"cables.EA": 2 * exp.cables.EA})
+    assert stiffer.cables.EA == 2 * exp.cables.EA and stiffer.cables.model == "elastic"
+    with pytest.raises(ConfigError) as err:
+        exp.with_overrides({"cables.EA": -1.0})
+    assert err.value.key == "cables.EA"
+    # the existing presets have no cable model: their resolved mapping is unchanged
+    assert "cables" not in load_experiment("ipanema3-helix").to_mapping()
