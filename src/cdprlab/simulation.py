@@ -182,9 +182,7 @@ def _cable_info(result: Result, plant: Built) -> None:
     if "cable_omega" in info:
         result.info["cable_omega"] = np.asarray(info["cable_omega"]).tolist()
         result.info["cable_rk4_max_step"] = float(info["rk4_max_step"])
-    t_end = float(result.t[-1]) if result.t.size else 0.0
-    t_end = result.counters.get("steps", 0) * result.experiment.simulation.dt if result.counters else t_end
-    events, dropped = slack_events(plant, t_end)
+    events, dropped = slack_events(plant)
     result.events.extend(events)
     result.info["cable_slack_intervals"] = len(events)
     result.info["cable_slack_dropped"] = dropped

@@ -156,3 +156,76 @@ def test_material_from_E_and_diameter_and_the_resolved_table_rereads():
     assert err.value.key == "cables.EA"
     # the existing presets have no cable model: their resolved mapping is unchanged
     assert "cables" not in load_experiment("ipanema3-helix").to_mapping()
+
+
+def _built(model: str, **kw):
+    robot = load_robot("ipanema3")
+    settings = cp.CableSettings(model, **kw)
+    return robot, cp.build_cable_plant(robot, settings, np.asarray(robot.home, float), _Sim())
+
+
+def test_catenary_with_vanishing_weight_reproduces_the_elastic_plant():
+    rng = np.random.default_rng(3)
+    robot, el = _built("elastic", EA=2e5)
+    for rho in (1e-6, 1e-9):
+        _, cat = _built("catenary", EA=2e5, mass_per_length=rho)
+        # the same unstrained lengths at the start (to the sag's O(w) change of the length)
+        assert np.allclose(cat.info["L0_ref"], el.info["L0_ref"], rtol=0, atol=1e-4 * rho / 1e-6 + 1e-12)
+    for _ in range(5):
+        y = el.info["initial_state"].copy()
+        y[:3] += rng.uniform(-2e-4, 2e-4, 3)  # within the cables' pretension stretch (~0.5 mm)
+        y[7:13] = rng.uniform(-0.1, 0.1, 6)
+        y[13:21] = rng.uniform(-2e-5, 2e-5, 8)
+        y[21:29] = rng.uniform(-0.1, 0.1, 8)
+        # the catenary plant's drums start from its own lengths: give both the elastic lengths
+        cat.data[2][2] = el.info["L0_ref"]
+        u = rng.uniform(-5, 0, 8)
+        dy_e, tau_e = cp.plant_derivative(el, y, u)
+        dy_c, tau_c = cp.plant_derivative(cat, y, u)
+        assert tau_e.min() > 0
+        # w = rho g ~ 1e-8 N/m: the end forces differ by O(w L) ~ 1e-7 N
+        assert np.abs(tau_c - tau_e).max() < 1e-6
+        assert np.abs(dy_c - dy_e).max() < 1e-6 * np.abs(dy_e).max()
+
+
+def test_hefty_plant_is_the_ideal_plant_with_half_the_cable_weight_at_the_platform():
+    from cdprlab.models.spatial import plant_derivative
+
+    robot, he = _built("hefty", mass_per_length=0.5)
+    geom, dyn = robot.packed()
+    y = he.info["initial_state"].copy()
+    y[7:13] = [0.1, -0.05, 0.02, 0.1, 0.0, -0.1]
+    u = np.full(8, -2.0)
+    dy_h, tau_h = cp.plant_derivative(he, y, u)
+    # the same cable weights as an external wrench on the ideal plant (computed here from the geometry)
+    B = robot.platform_points(y[:7])
+    L = robot.cable_lengths(y[:7])
+    f = -0.5 * 0.5 * 9.81 * L[:, None] * np.array([0.0, 0.0, 1.0])
+    w = np.r_[f.sum(0), np.cross(B - y[:3], f).sum(0)]
+    dy_i, tau_i = plant_derivative(geom, dyn, y, u, w)
+    assert np.allclose(dy_h, dy_i, rtol=1e-12, atol=1e-12)
+    assert np.allclose(tau_h, tau_i, rtol=1e-12, atol=1e-9)
+
+
+def test_slack_events_cover_exactly_the_zero_tension_steps():
+    from cdprlab.simulation import simulate
+
+    # elastic Dyneema under the nominal FO-SMC gains: cables go slack within the first 0.1 s
+    exp = load_experiment(
+        "ipanema3-helix",
+        {"simulation.duration": 0.3, "cables.model": "elastic", "cables.preset": "dyneema-6mm"},
+    )
+    r = simulate(exp)
+    slack = [e for e in r.events if e["kind"] == "cable-slack"]
+    assert slack, "the run was expected to slacken a cable"
+    dt = exp.simulation.dt
+    covered = np.zeros(r.tension.shape, dtype=bool)
+    for e in slack:
+        assert e["value"] > 0
+        k0 = int(round(e["t"] / dt))
+        k1 = int(round((e["t"] + e["value"]) / dt))
+        covered[k0:k1, e["cable"] - 1] = True
+    # one plant step per control period here: the intervals are exactly the recorded zero tensions
+    assert np.array_equal(covered, r.tension == 0.0)
+    # and every such interval also shows in the loop's slack events (tension below t_min)
+    assert any(e["kind"] == "slack" for e in r.events)

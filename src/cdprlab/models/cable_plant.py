@@ -497,12 +497,14 @@ def build_cable_plant(robot, settings: CableSettings, X0, sim, source: str = "",
     return Built(steps, data, info)
 
 
-def slack_events(plant: Built, t_end: float) -> tuple[list[dict[str, Any]], int]:
-    """The ``cable-slack`` events of a finished run (t = start, value = duration, s; an interval still
-    open at ``t_end`` ends there) and the number dropped (more than SLACK_LOG intervals)."""
+def slack_events(plant: Built) -> tuple[list[dict[str, Any]], int]:
+    """The ``cable-slack`` events of a finished run (t = start, value = duration, s: the slack plant steps
+    times h; an interval still open at the end counts up to the end of its last step) and the number
+    dropped (more than SLACK_LOG intervals)."""
     if "L0_ref" not in plant.info:
         return [], 0
     opts, start, log = plant.data[3], plant.data[16], plant.data[17]
+    t_end = opts[O_STEPS] * opts[O_H]
     out = [
         {"t": float(row[1]), "kind": "cable-slack", "cable": int(row[0]) + 1, "value": float(row[2])}
         for row in log[: int(opts[O_LOGGED])]
