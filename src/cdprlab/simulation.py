@@ -168,7 +168,8 @@ def _true_plant(exp: Experiment, model, true_robot, X0) -> Built:
         return model.plant(true_robot)
     from cdprlab.models.cable_plant import build_cable_plant
 
-    return build_cable_plant(true_robot, exp.cables, X0, exp.simulation, exp.source)
+    margin = float(getattr(exp.controller, "margin", exp.allocation.margin))  # the first command's bounds
+    return build_cable_plant(true_robot, exp.cables, X0, exp.simulation, exp.source, margin=margin)
 
 
 def _cable_info(result: Result, plant: Built) -> None:

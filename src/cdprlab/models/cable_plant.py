@@ -13,12 +13,15 @@ composes them into the loop's plant roles (docs/extending.md):
   (:func:`cdprlab.cables.elastic_tension_kernel`) and w_cables = A^T tau. Catenary: the end forces
   of Irvine's elastic catenary (:func:`cdprlab.cables.catenary_wrench_kernel`, damped Newton
   warm-started from the last (H, V)), w_cables the wrench of the platform-end forces (not tau u);
-  the drum feels the anchor-end tension sqrt(H^2 + (V + w L0)^2); the catenary has no dashpot.
+  the drum feels the anchor-end tension sqrt(H^2 + (V + w L0)^2). Damping c > 0 adds a dashpot in
+  parallel along the chord, c (L' - L0') (only while taut, never pushing): an approximation, the
+  catenary's own shape is static.
 * ``hefty`` (Gouttefarde et al. 2012): inextensible, the ideal plant (13 states, eq. 13 tensions)
   with half of each cable's weight hung at its platform point, w L_i / 2 downwards.
 
 Start: at rest at the start pose, the unstrained lengths chosen so that each cable carries the
-least-2-norm static tensions of the true robot there (``robot.distribute_tensions``); a catenary's
+least-2-norm static tensions of the true robot there within the allocator's bounds [t_min + margin,
+t_max] (``robot.distribute_tensions``); a catenary's
 length gives that platform-end tension (:func:`cdprlab.cables.catenary_unstrained_length`).
 
 A cable whose tension is exactly zero (elastic: no longer than its unstrained length or pushed by
@@ -161,8 +164,6 @@ def settings_from_mapping(data: Mapping[str, Any] | None, source: str, prefix: s
     data_ = cb.CableData.from_mapping(table, source, prefix)
     if model in ("hefty", "catenary") and not data_.mass_per_length > 0:
         raise ConfigError(source, f"{prefix}.mass_per_length", f"the {model} model needs a mass per length > 0 kg/m")
-    if model == "catenary" and data_.damping > 0:
-        raise ConfigError(source, f"{prefix}.damping", "the catenary model has no dashpot: use 0 (or model elastic)")
     EA = data_.EA if (used_ea and model != "ideal") else math.nan
     if model == "hefty":
         EA = math.nan
@@ -268,7 +269,19 @@ def catenary_rhs(y, u, w, plant, dy):
         Vb = V[i] + cab[3, i] * L0[i]
         t = np.sqrt(H[i] * H[i] + V[i] * V[i])
         slack[i] = 1.0 if t <= cb.SLACK_TENSION else 0.0
-        tau[i] = np.sqrt(H[i] * H[i] + Vb * Vb)  # the anchor end: what the drum feels
+        tb = np.sqrt(H[i] * H[i] + Vb * Vb)  # the anchor end: what the drum feels
+        if cab[1, i] > 0.0 and t > cb.SLACK_TENSION:
+            # the dashpot in parallel, along the chord, on the elongation rate; it can only pull
+            Ld = 0.0
+            for a in range(6):
+                Ld += J[i, a] * y[7 + a]
+            d = cab[1, i] * (Ld - r * y[13 + m + i])
+            if tb + d < 0.0:
+                d = -tb
+            tb += d
+            for a in range(6):
+                wrench[a] -= J[i, a] * d
+        tau[i] = tb
     return _platform_and_drums(y, u, w, plant, dy)
 
 
@@ -349,12 +362,13 @@ def hefty_rhs(y, u, w, plant, dy):
 # --------------------------------------------------------------------------------------------------
 
 
-def static_tensions(robot, X0) -> np.ndarray:
-    """The least-2-norm tensions (N, (m,)) that hold ``robot`` at rest at X0 within its bounds."""
+def static_tensions(robot, X0, margin: float = 0.0) -> np.ndarray:
+    """The least-2-norm tensions (N, (m,)) that hold ``robot`` at rest at X0 in [t_min + margin, t_max]."""
     from cdprlab.errors import InfeasibleTensions
 
     try:
-        return np.asarray(robot.distribute_tensions(X0, -robot.gravity_wrench(X0)), float)
+        lo = np.asarray(robot.tension_bounds()[0]) + margin
+        return np.asarray(robot.distribute_tensions(X0, -robot.gravity_wrench(X0), lo), float)
     except InfeasibleTensions as exc:
         problem = f"no static tensions hold the true plant at its start pose: {exc}"
         raise ConfigError("", "cables.model", problem) from None
@@ -420,13 +434,16 @@ def check_step(omega_max: float, sim, source: str) -> None:
     )
 
 
-def build_cable_plant(robot, settings: CableSettings, X0, sim, source: str = "", lock_drums: bool = False) -> Built:
+def build_cable_plant(
+    robot, settings: CableSettings, X0, sim, source: str = "", lock_drums: bool = False, margin: float = 0.0
+) -> Built:
     """The true plant of a spatial ``robot`` with ``settings``' cables, starting at rest at X0.
 
     ``info``: ``state_size``, ``initial_state`` (the plant state at t = 0), ``cable_model``, ``tensions0``
     (N), ``L0_ref`` (m), and for the elastic and catenary cables the natural frequencies
     ``cable_omega`` (rad/s) at the start pose and the RK4 step bound ``rk4_max_step`` (s).
-    ``lock_drums`` (tests): the drum angles stay fixed.
+    ``margin``: the start tensions lie in [t_min + margin, t_max] (the allocator's bounds, so the first
+    command and the cables roughly agree). ``lock_drums`` (tests): the drum angles stay fixed.
     """
     if getattr(robot, "kind", "planar") != "spatial":
         raise ConfigError(source, "cables.model", f"the {settings.model!r} cable plant exists for spatial robots only")
@@ -436,7 +453,7 @@ def build_cable_plant(robot, settings: CableSettings, X0, sim, source: str = "",
     m = robot.cables
     up, g = _up(robot)
     wl = np.full(m, settings.mass_per_length * g)
-    tau0 = static_tensions(robot, X0)
+    tau0 = static_tensions(robot, X0, margin)
     lengths = robot.cable_lengths(X0)
     y_ideal = np.concatenate([X0, np.zeros(6)])
     box = _box(robot)
