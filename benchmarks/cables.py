@@ -7,6 +7,10 @@ straight elastic chord) and warm-started from the solution one control step earl
 point 1 mm away: 1 m/s at 1 kHz), with the Newton iterations per solve. Times are CPU time of the
 process (time.process_time), medians of repeats: on a shared machine wall time counts the waits.
 
+Closed loop: ``ipanema3-elastic`` (elastic Dyneema) and ``cogiro-sag`` (catenary steel) per control step
+(``Result.wall_time`` over the steps, the compiled loop alone), side by side with their ideal-cable twins
+``ipanema3-helix`` and ``cogiro-pick``; the catenary plant's target is <= 5 x the ideal one.
+
 Tables (``--tables``): the hefty cable's force discrepancy against the catenary, and the catenary's
 sag, over spans, chord elevations and tensions, printed as the Markdown that docs/cables.md shows.
 
@@ -193,7 +197,48 @@ def run(quick: bool) -> list[dict[str, Any]]:
         _row(group, "Newton iterations per solve, cold: max", float(it_cold.max()), "iterations", what),
         _row(group, "Newton iterations per solve, warm: mean", float(it_warm.mean()), "iterations", what),
         _row(group, "Newton iterations per solve, warm: max", float(it_warm.max()), "iterations", what),
+        *loop_rows(quick),
     ]
+
+
+#: (real-cable preset, its ideal-cable twin): the closed loop per control step, side by side
+LOOP_PAIRS = (("ipanema3-elastic", "ipanema3-helix"), ("cogiro-sag", "cogiro-pick"))
+#: the cost target of issue 13: the catenary plant at most 5 x the ideal one per control step
+CATENARY_TARGET = 5.0
+
+
+def loop_costs(preset: str, repeats: int, duration: float | None = None) -> float:
+    """Median loop time per control step (us; ``Result.wall_time``, the compiled loop alone) of a preset."""
+    import statistics
+
+    from cdprlab.experiment import load_experiment
+    from cdprlab.simulation import simulate
+
+    exp = load_experiment(preset, {} if duration is None else {"simulation.duration": duration})
+    per_step = []
+    for _ in range(repeats):
+        res = simulate(exp)
+        per_step.append(res.wall_time / max(res.counters["steps"], 1) * 1e6)
+    return statistics.median(per_step)
+
+
+def loop_rows(quick: bool) -> list[dict[str, Any]]:
+    """Per control step: each real-cable preset and its ideal-cable twin, and their ratio (target for the
+    catenary plant: <= 5 x the ideal one)."""
+    repeats = 3 if quick else 7
+    duration = 2.0 if quick else None
+    rows = []
+    for real, ideal in LOOP_PAIRS:
+        t_real = loop_costs(real, repeats, duration)
+        t_ideal = loop_costs(ideal, repeats, duration)
+        note = f"median of {repeats} runs, loop alone"
+        rows.append(_row("cables", f"{real} per control step", t_real, "us", note))
+        rows.append(_row("cables", f"{ideal} (ideal cables) per control step", t_ideal, "us", note))
+        ratio = _row("cables", f"{real} / {ideal} per control step", t_real / t_ideal, "x", "")
+        if real == "cogiro-sag":
+            ratio.update(target=f"<= {CATENARY_TARGET:g}", meets=bool(t_real / t_ideal <= CATENARY_TARGET))
+        rows.append(ratio)
+    return rows
 
 
 def _row(group: str, name: str, value: float, unit: str, note: str) -> dict[str, Any]:
