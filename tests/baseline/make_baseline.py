@@ -127,6 +127,8 @@ VARIANTS: dict[str, tuple[str, dict, int]] = {
 # presets on parts the code of 92505f9 did not have ([sensing] encoders, [drives]): no baseline can
 # exist; tests/test_reference_loop.py covers the rest of each with those sections set back to ideal
 AFTER_BASELINE = {"paper-case2-encoders"}
+# the real-cable true plants (issue 13: [cables]) did not exist either; their ideal twins have baselines
+AFTER_BASELINE |= {"ipanema3-elastic", "cogiro-sag"}
 
 
 def cases() -> dict[str, tuple[str, dict, int]]:
