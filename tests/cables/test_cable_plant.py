@@ -229,3 +229,36 @@ def test_slack_events_cover_exactly_the_zero_tension_steps():
     assert np.array_equal(covered, r.tension == 0.0)
     # and every such interval also shows in the loop's slack events (tension below t_min)
     assert any(e["kind"] == "slack" for e in r.events)
+
+
+def test_catenary_plant_conserves_energy_with_locked_drums():
+    from test_cables_models import cable_energy  # strain + weight energy of one hanging cable (quadrature)
+
+    robot = load_robot("cogiro")
+    rho = 0.064
+    built = cp.build_cable_plant(
+        robot, cp.CableSettings("catenary", EA=2e5, mass_per_length=rho), np.asarray(robot.home, float), _Sim(),
+        lock_drums=True,
+    )  # fmt: skip
+    L0 = built.info["L0_ref"]
+    a = np.asarray(robot.anchors, float)
+    w = rho * 9.81
+    y0 = built.info["initial_state"].copy()
+    y0[7:13] = [0.03, -0.02, 0.02, 0.01, -0.01, 0.02]
+
+    def energy(y):
+        X = y[:7] / np.r_[1.0, 1.0, 1.0, np.full(4, np.linalg.norm(y[3:7]))]
+        Mp, R = platform_terms(robot.packed()[1], X)
+        pot = -robot.mass * np.asarray(robot.gravity) @ (X[:3] + R @ np.asarray(robot.center_of_mass))
+        B = robot.platform_points(X)
+        cables = sum(cable_energy(a[i], B[i], L0[i], 2e5, w) for i in range(robot.cables))
+        return 0.5 * y[7:13] @ Mp @ y[7:13] + pot + cables
+
+    sol = solve_ivp(
+        lambda t, y: cp.plant_derivative(built, y, np.zeros(8))[0], (0.0, 0.3), y0, method="DOP853",
+        rtol=1e-11, atol=1e-12,
+    )  # fmt: skip
+    assert sol.success
+    kin = 0.5 * y0[7:13] @ platform_terms(robot.packed()[1], y0[:7])[0] @ y0[7:13]
+    assert abs(energy(sol.y[:, -1]) - energy(y0)) < 1e-6 * kin
+    assert np.abs(sol.y[7:13, -1] - y0[7:13]).max() > 1e-3  # it moved
