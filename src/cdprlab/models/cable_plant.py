@@ -328,7 +328,7 @@ def cable_check(y, det, plant):
     return 0
 
 
-# hefty plant tuple: the ideal spatial plant's (geom, dyn, J, Jdot, vel, accel, box) then
+# hefty plant tuple: the ideal spatial plant's (geom, dyn, J, rates, vel, accel, box) then
 # 7 up (3), 8 w per cable (m), 9 total wrench (6), 10 R (3, 3)
 
 
@@ -459,7 +459,7 @@ def build_cable_plant(
     box = _box(robot)
     info: dict[str, Any] = {"cable_model": settings.model, "tensions0": tau0}
     if settings.model == "hefty":
-        data: tuple[Any, ...] = (geom, dyn, np.empty((m, 6)), np.empty((m, 6)), np.empty(6), np.empty(6), box)
+        data: tuple[Any, ...] = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
         data = data + (up, wl, np.empty(6), np.empty((3, 3)))
         steps = {
             "plant_rhs": f"{__name__}:hefty_rhs",
