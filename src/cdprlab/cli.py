@@ -101,23 +101,30 @@ def run(
     out: Annotated[str, typer.Option("--out", help="output folder (written atomically)")],
     set_: SetOption = None,
     force: ForceOpt = False,
+    format_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--format", help="time series also as parquet or mat (MATLAB), beside timeseries.csv (repeatable)"
+        ),
+    ] = None,
 ) -> None:
     """Run one experiment and write its time series, events, metrics and resolved experiment file.
 
     Exits 3 (results written) when the run stopped early on an event or diverged.
     """
     from cdprlab.experiment import load_experiment
-    from cdprlab.io import output_folder
+    from cdprlab.io import check_formats, output_folder
     from cdprlab.simulation import simulate
 
     folder = Path(out)
+    formats = check_formats(format_)
     with output_folder(out, "run", force=force):
         exp = load_experiment(experiment, parse_sets(set_))
         result = simulate(exp, check=True)
         from cdprlab.checks import paper_conditions
 
         paper_conditions(exp, result)  # kept in result.info: summary.json and the printed summary read it
-        result.write(folder)
+        result.write(folder, formats)
     print_summary(result, folder)
     if result.status != "completed":
         raise RunEndedEarly(f"the run ended early: {result.message}; results written to {folder}")

@@ -217,6 +217,9 @@ def build(cls: type[T], data: Mapping[str, Any], source: str, prefix: str) -> T:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise ConfigError(source, key, "missing required key")
             continue
+        if f.default == math.inf and type(data[name]) is float and data[name] == math.inf:
+            kwargs[name] = math.inf  # "no limit": a default of inf, as to_mapping writes it into resolved files
+            continue
         value = coerce(data[name], hints[name], source, key)
         _apply_check(value, f.metadata.get("check", ""), source, key)
         kwargs[name] = value

@@ -389,18 +389,61 @@ def summary(result) -> dict[str, Any]:
     }
 
 
-def write_result(result, folder: Path) -> Path:
-    """timeseries.csv, events.csv, metrics.csv, summary.json and the resolved experiment.toml."""
+#: time-series formats of a run folder: timeseries.csv always, timeseries.parquet / timeseries.mat on request
+TIMESERIES_FORMATS = ("csv", "parquet", "mat")
+
+
+def check_formats(formats, source: str = "--format") -> tuple[str, ...]:
+    """The requested time-series formats, validated (ConfigError naming the bad one); csv always included."""
+    from cdprlab.errors import ConfigError
+
+    out = ["csv"]
+    for name in formats or ():
+        fmt = str(name).strip().lower().lstrip(".")
+        if fmt not in TIMESERIES_FORMATS:
+            raise ConfigError(
+                source, str(name), f"unknown time-series format; choose from {', '.join(TIMESERIES_FORMATS)}"
+            )
+        if fmt not in out:
+            out.append(fmt)
+    return tuple(out)
+
+
+def write_timeseries(cols: list[str], data: np.ndarray, folder: Path, formats=("csv",)) -> list[Path]:
+    """Write the (samples, channels) table ``data`` with column names ``cols`` as timeseries.<format>.
+
+    csv: a header line and 10 significant digits; parquet: one float64 column per channel (pyarrow);
+    mat: MATLAB 5 file (``scipy.io.savemat``) with one (samples, 1) variable per column, the whole table as
+    ``data`` (samples, channels) and the names as the cell array ``columns``, in full float64 precision.
+    """
+    written = []
+    for fmt in check_formats(formats):
+        path = folder / f"timeseries.{fmt}"
+        if fmt == "csv":
+            np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+        elif fmt == "parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            pq.write_table(pa.table({c: data[:, j] for j, c in enumerate(cols)}), path)
+        else:
+            from scipy.io import savemat
+
+            columns = np.empty((len(cols),), dtype=object)
+            columns[:] = cols
+            variables: dict[str, Any] = {c: data[:, j : j + 1] for j, c in enumerate(cols)}
+            savemat(path, {**variables, "data": data, "columns": columns}, do_compression=True, oned_as="column")
+        written.append(path)
+    return written
+
+
+def write_result(result, folder: Path, formats=("csv",)) -> Path:
+    """timeseries.csv (and timeseries.parquet / .mat for ``formats``, :func:`write_timeseries`), events.csv,
+    metrics.csv, summary.json and the resolved experiment.toml."""
+    formats = check_formats(formats)
     with atomic_folder(folder) as tmp:
         cols, data = timeseries_table(result)
-        np.savetxt(
-            tmp / "timeseries.csv",
-            data,
-            delimiter=",",
-            header=",".join(cols),
-            comments="",
-            fmt="%.10g",
-        )
+        write_timeseries(cols, data, tmp, formats)
         if "fk_iterations" in result.measured:  # [sensing] type = "encoders": what the controller received
             meas = result.measured
             p, n = meas["X"].shape[1], meas["Xdot"].shape[1]

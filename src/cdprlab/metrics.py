@@ -200,7 +200,7 @@ def compute_metrics(
     ``transient``: seconds left out of the ``*_tracking`` metrics (at most half the run).
     """
     if result.X.shape[1] == 7:  # a spatial run: its own channels (spatial_metrics)
-        return spatial_metrics(result, names, hf_cutoff)
+        return spatial_metrics(result, names, hf_cutoff, transient)
     acc = result.accumulators
     cnt = result.counters
     n = max(acc["samples"], 1.0)
@@ -247,10 +247,13 @@ def compute_metrics(
     return out if names is None else {k: out[k] for k in names}
 
 
-def spatial_metrics(result, names: Iterable[str] | None = None, hf_cutoff: float = 15.0) -> dict[str, float]:
+def spatial_metrics(
+    result, names: Iterable[str] | None = None, hf_cutoff: float = 15.0, transient: float = 2.0
+) -> dict[str, float]:
     """The metrics of a spatial run (pose X (N, 7)): the position error rho = |p_d - p| (m) as the planar
     rmse/max_error/ise/iae/itae, RMS per channel (x, y, z in m; rx, ry, rz, the rotation vector of
-    R_d R^T, in rad), the rotation error |log(R_d R^T)| (rad), effort, chattering, tensions, counts."""
+    R_d R^T, in rad), the rotation error |log(R_d R^T)| (rad), effort, chattering, tensions, counts, the
+    position error after the transient (*_tracking) and the estimation errors (:func:`estimation_errors`)."""
     from cdprlab.models.spatial import quaternion_log, quaternion_multiply
 
     acc = result.accumulators
@@ -286,4 +289,16 @@ def spatial_metrics(result, names: Iterable[str] | None = None, hf_cutoff: float
         "infeasible_steps": float(cnt["infeasible_steps"]),
         "saturated_steps": float(cnt["saturated_steps"]),
     }
+    out |= _spatial_tracking(result, transient, duration)
+    out |= {**estimation_errors(result.measured), "fk_failed_steps": float(cnt.get("fk_failed_steps", 0))}
     return out if names is None else {k: out[k] for k in names}
+
+
+def _spatial_tracking(result, transient: float, duration: float) -> dict[str, float]:
+    """rmse_tracking and max_error_tracking of a spatial run: rho = |p_d - p| over the recorded samples after
+    the transient (``transient`` s, at most half the run), as the planar metrics of the same names."""
+    late = result.t >= min(transient, 0.5 * duration)
+    if not late.any():
+        return {"rmse_tracking": float("nan"), "max_error_tracking": float("nan")}
+    rho = np.linalg.norm(result.Xd[late, :3] - result.X[late, :3], axis=1)
+    return {"rmse_tracking": float(np.sqrt(np.mean(rho**2))), "max_error_tracking": float(rho.max())}

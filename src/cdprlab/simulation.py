@@ -193,7 +193,12 @@ def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
         return Built(SENSOR, _sensor_arrays(sim, model, seeds[1]) + history, {"history": (3, 4, 5)})
     from cdprlab.trajectory import sample
 
-    guess = sample(exp.trajectory, [0.0])[0, : model.pose_size]  # the controller believes it starts on the path
+    if model.pose_size == 7:  # spatial paths sample through their own module (a reference row has 19 values)
+        from cdprlab.spatial_paths import sample_spatial
+
+        guess = sample_spatial(exp.trajectory, [0.0], sim.dt)[0, :7]
+    else:
+        guess = sample(exp.trajectory, [0.0])[0, : model.pose_size]  # the controller believes it starts on the path
     return exp.sensing.build(exp.robot, exp.true_robot, X0, guess, sim.dt, sim.n_steps, seeds[2])
 
 
@@ -256,11 +261,12 @@ class Result:
 
         return compute_metrics(self, names=names)
 
-    def write(self, folder: str | Path) -> Path:
-        """Write the run to ``folder`` atomically (complete or absent)."""
+    def write(self, folder: str | Path, formats=("csv",)) -> Path:
+        """Write the run to ``folder`` atomically (complete or absent); ``formats`` adds "parquet" / "mat"
+        time series beside timeseries.csv (:func:`cdprlab.io.write_timeseries`)."""
         from cdprlab.io import write_result
 
-        return write_result(self, Path(folder))
+        return write_result(self, Path(folder), formats)
 
 
 def preflight(experiment: Experiment) -> None:

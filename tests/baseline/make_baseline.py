@@ -126,7 +126,7 @@ VARIANTS: dict[str, tuple[str, dict, int]] = {
 
 # presets on parts the code of 92505f9 did not have ([sensing] encoders, [drives]): no baseline can
 # exist; tests/test_reference_loop.py covers the rest of each with those sections set back to ideal
-AFTER_BASELINE = {"paper-case2-encoders"}
+AFTER_BASELINE = {"paper-case2-encoders", "ipanema3-helix-encoders"}
 
 
 def cases() -> dict[str, tuple[str, dict, int]]:
