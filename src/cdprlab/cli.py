@@ -222,6 +222,24 @@ def reproduce_paper(
     console.print(f"report: [bold]{report}[/bold]  (total {time.perf_counter() - start:.1f} s)")
 
 
+@reproduce_app.command("spatial")
+def reproduce_spatial(
+    out: Annotated[str, typer.Option("--out", help="output folder")] = "results/spatial",
+    set_: SetOption = None,
+    quick: Annotated[bool, typer.Option(help="short animation, coarse 3-D slider, no PDF (for tests)")] = False,
+    force: ForceOpt = False,
+) -> None:
+    """The spatial robots: IPAnema 3 helix (nominal, disturbed, on encoders) and CoGiRo, FO-SMC against SMC."""
+    from cdprlab.io import output_folder
+    from cdprlab.report.spatial import reproduce_spatial as run_report
+
+    start = time.perf_counter()
+    with output_folder(out, "reproduce spatial", force=force):
+        folder = run_report(Path(out), parse_sets(set_), quick=quick, console=console)
+    report = escape(str(folder / "report.html"))
+    console.print(f"report: [bold]{report}[/bold]  (total {time.perf_counter() - start:.1f} s)")
+
+
 @app.command()
 def home(
     robot: Annotated[str, typer.Argument(help="robot preset or robot file")],

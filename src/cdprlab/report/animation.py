@@ -119,10 +119,16 @@ def animate(
     """Write an animation of ``result`` to ``path`` (.gif with Pillow, .mp4 with ffmpeg); return the path.
 
     ``duration`` limits the simulated seconds shown (default: the whole run); ``speed`` is
-    simulated seconds per second of video.
+    simulated seconds per second of video. A spatial run (pose of 7 values) is drawn in 3-D
+    (:func:`cdprlab.report.spatial_figures.render_frames_3d`) and written by the same writers.
     """
     path = Path(path)
-    frames = render_frames(result, fps, duration, speed, dpi, title)
+    if result.X.shape[1] == 7:
+        from cdprlab.report.spatial_figures import render_frames_3d
+
+        frames = render_frames_3d(result, fps, duration, speed, dpi, title)
+    else:
+        frames = render_frames(result, fps, duration, speed, dpi, title)
     if path.suffix == ".mp4":
         _write_mp4(frames, path, fps)
     elif path.suffix == ".gif":
