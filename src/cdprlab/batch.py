@@ -123,8 +123,7 @@ def _workspace_key(exp) -> Any:
 def simulate_checked(exp):
     """simulate(exp) after the workspace check of its path (cdprlab.simulation.preflight), memoised per process."""
     from cdprlab.errors import WorkspaceError
-    from cdprlab.simulation import simulate
-    from cdprlab.workspace import check_path
+    from cdprlab.simulation import preflight, simulate
 
     if exp.simulation.check_workspace:
         key = _workspace_key(exp)
@@ -133,7 +132,7 @@ def simulate_checked(exp):
             problem = _WORKSPACE_CACHE.get(key)
         if not known:
             try:
-                check_path(exp)
+                preflight(exp)  # the planar or the spatial path check, as simulate(check=True)
                 problem = None
             except WorkspaceError as exc:
                 problem = str(exc)

@@ -75,6 +75,13 @@ REGISTRY: dict[str, Metric] = {
         "rad", "RMS of the orientation estimation error (planar: phi; spatial: rotation angle)"
     ),
     "fk_failed_steps": Metric("", "control samples whose forward kinematics did not converge"),
+    # spatial runs only (NaN for a planar run, as the planar-only rmse_phi, settling_time, ... for a spatial one)
+    "rmse_z": Metric("m", "RMS of e_z (m; spatial runs)"),
+    "rmse_rx": Metric("rad", "RMS of the x component of the rotation error log(R_d R^T) (rad; spatial runs)"),
+    "rmse_ry": Metric("rad", "RMS of the y component of the rotation error log(R_d R^T) (rad; spatial runs)"),
+    "rmse_rz": Metric("rad", "RMS of the z component of the rotation error log(R_d R^T) (rad; spatial runs)"),
+    "rmse_rotation": Metric("rad", "RMS of the rotation error angle |log(R_d R^T)| (rad; spatial runs)"),
+    "max_error_rotation": Metric("rad", "largest rotation error angle |log(R_d R^T)| over the recorded samples"),
 }
 #: name -> description (the registry's text, for tables and messages)
 METRICS = {name: metric.description for name, metric in REGISTRY.items()}
@@ -244,7 +251,7 @@ def compute_metrics(
         **estimation_errors(result.measured),
         "fk_failed_steps": float(cnt.get("fk_failed_steps", 0)),
     }
-    return out if names is None else {k: out[k] for k in names}
+    return out if names is None else _select(out, names)
 
 
 def spatial_metrics(
@@ -291,7 +298,7 @@ def spatial_metrics(
     }
     out |= _spatial_tracking(result, transient, duration)
     out |= {**estimation_errors(result.measured), "fk_failed_steps": float(cnt.get("fk_failed_steps", 0))}
-    return out if names is None else {k: out[k] for k in names}
+    return out if names is None else _select(out, names)
 
 
 def _spatial_tracking(result, transient: float, duration: float) -> dict[str, float]:
@@ -302,3 +309,8 @@ def _spatial_tracking(result, transient: float, duration: float) -> dict[str, fl
         return {"rmse_tracking": float("nan"), "max_error_tracking": float("nan")}
     rho = np.linalg.norm(result.Xd[late, :3] - result.X[late, :3], axis=1)
     return {"rmse_tracking": float(np.sqrt(np.mean(rho**2))), "max_error_tracking": float(rho.max())}
+
+
+def _select(out: dict[str, float], names: Iterable[str]) -> dict[str, float]:
+    """The requested metrics; a registered metric this robot kind does not define is NaN (not applicable)."""
+    return {k: out[k] if k in out or k not in REGISTRY else float("nan") for k in names}
