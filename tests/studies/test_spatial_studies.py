@@ -40,8 +40,7 @@ metrics = ["rmse", "max_error", "rmse_rotation", "chattering"]
 
 [distributions]
 "uncertainty.mass_scale" = { dist = "uniform", low = 1.0, high = 1.3 }
-"disturbance.amplitude" = { dist = "uniform", low = [10.0, 10.0, 0.0, 0.5, 0.0, 0.0],
-                            high = [40.0, 40.0, 0.0, 1.5, 0.0, 0.0] }
+"disturbance.amplitude" = { dist = "uniform", low = [10.0, 10.0, 0.0, 0.5, 0.0, 0.0], high = HIGH }
 
 [[controllers]]
 name = "SMC"
@@ -50,7 +49,7 @@ name = "SMC"
 [[controllers]]
 name = "FO-SMC"
 "controller.alpha" = 0.8
-"""
+""".replace("HIGH", "[40.0, 40.0, 0.0, 1.5, 0.0, 0.0]")
 
 TUNE = """
 name = "spatial-tune"
