@@ -35,6 +35,7 @@ from cdprlab.errors import ConfigError
 from cdprlab.io import atomic_folder
 from cdprlab.report import findings as fnd
 from cdprlab.report import html as H
+from cdprlab.report.paper import _event_kinds, _value
 from cdprlab.report.runs import flat_settings
 
 # (key, preset, label) of the three compared cases
@@ -247,23 +248,24 @@ def _figures(rep: SpatialReport, folder: Path, advance: Callable[[], None]) -> l
 
     folder.mkdir(parents=True, exist_ok=True)
     formats = ("png",) if rep.quick else ("png", "pdf")
+    dpi = 70 if rep.quick else 130
     files: list[Path] = []
     for key, _preset, _case in CASES:
         for ckey, _clabel, _cover in CONTROLLERS:
             run = rep.run(key, ckey)
-            files += save_figure(SF.plot_spatial_figure(run.result, title=run.label), folder / run.key, formats)
+            files += save_figure(SF.plot_spatial_figure(run.result, title=run.label), folder / run.key, formats, dpi)
             advance()
     cases = {
         case: {rep.run(key, c).name: rep.run(key, c).result for c, _l, _o in CONTROLLERS} for key, _p, case in CASES
     }
-    files += save_figure(SF.plot_controller_comparison(cases), folder / "controller_comparison", formats)
+    files += save_figure(SF.plot_controller_comparison(cases), folder / "controller_comparison", formats, dpi)
     advance()
     runs = {
         f"{r.name}, {sensing}": r.result
         for c, _l, _o in CONTROLLERS
         for r, sensing in ((rep.run(ENCODERS_TWIN, c), "true state"), (rep.run(ENCODERS[0], c), "encoders"))
     }
-    files += save_figure(SF.plot_sensing_comparison(runs), folder / "sensing_comparison", formats)
+    files += save_figure(SF.plot_sensing_comparison(runs), folder / "sensing_comparison", formats, dpi)
     advance()
     return files
 
@@ -373,10 +375,14 @@ def _tables(rep: SpatialReport, folder: Path) -> list[Path]:
 
 
 def _n(x: float) -> str:
-    """4 significant digits (the controllers differ by about 1 %), thousands separated from 10^4 on."""
+    """4 significant digits, trailing zeros kept (the controllers differ by about 1 %: 0.9100 against 0.9180),
+    whole numbers with thousands separators from 10^4 on."""
     if not np.isfinite(x):
         return "∞" if x > 0 else "n/a"
-    return f"{x:,.0f}" if abs(x) >= 1e4 else f"{x:.4g}"
+    if abs(x) >= 1e4:
+        return f"{x:,.0f}"
+    text = f"{x:#.4g}"
+    return text[:-1] if text.endswith(".") else text
 
 
 def _pct(r: float) -> str:
@@ -611,13 +617,6 @@ def _runs_table(rep: SpatialReport) -> str:
     return H.table(header, rows, numeric=numeric)
 
 
-def _event_kinds(events: list[dict[str, Any]]) -> str:
-    counts: dict[str, int] = {}
-    for ev in events:
-        counts[ev["kind"]] = counts.get(ev["kind"], 0) + 1
-    return ", ".join(f"{k}: {v}" for k, v in counts.items()) or "none"
-
-
 def render(rep: SpatialReport, folder: Path, out: Path | None = None) -> str:
     """The report page: images read from ``folder`` and embedded, plotly.js inlined once; ``out`` is the
     folder named in the command."""
@@ -829,14 +828,6 @@ def _settings_section(rep: SpatialReport) -> str:
         "</details>",
         anchor="settings",
     )
-
-
-def _value(v: Any) -> str:
-    if isinstance(v, float):
-        return f"{v:g}"
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    return str(v)
 
 
 def relevant_assumptions(rep: SpatialReport) -> list[dict[str, Any]]:
