@@ -196,7 +196,7 @@ def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
     if model.pose_size == 7:  # spatial paths sample through their own module (a reference row has 19 values)
         from cdprlab.spatial_paths import sample_spatial
 
-        guess = sample_spatial(exp.trajectory, [0.0], sim.dt)[0, :7]
+        guess = sample_spatial(exp.trajectory, [0.0], sim.dt)[0, :7]  # type: ignore[arg-type]
     else:
         guess = sample(exp.trajectory, [0.0])[0, : model.pose_size]  # the controller believes it starts on the path
     return exp.sensing.build(exp.robot, exp.true_robot, X0, guess, sim.dt, sim.n_steps, seeds[2])

@@ -105,6 +105,15 @@ class SpatialRun:
     controller: str  # "FO-SMC"
     result: Any
 
+    _metrics: dict[str, float] | None = field(default=None, repr=False)
+
+    @property
+    def metrics(self) -> dict[str, float]:
+        """The run's metrics (computed once: the rotation error's maximum is a loop over every sample)."""
+        if self._metrics is None:
+            self._metrics = self.result.metrics()
+        return self._metrics
+
     @property
     def alpha(self) -> float:
         return float(self.result.experiment.controller.alpha)
@@ -304,7 +313,7 @@ def comparison_rows(rep: SpatialReport) -> list[dict[str, Any]]:
     names += [k for k, _t, _s in COLUMNS if k not in names]
     rows = []
     for run in rep.runs.values():
-        m = run.result.metrics()
+        m = run.metrics
         row: dict[str, Any] = {
             "case": run.case,
             "preset": run.preset,
@@ -326,7 +335,7 @@ def sensing_rows(rep: SpatialReport) -> list[dict[str, Any]]:
     rows = []
     for ckey, _label, _cover in CONTROLLERS:
         for run in (rep.run(ENCODERS_TWIN, ckey), rep.run(ENCODERS[0], ckey)):
-            metrics = run.result.metrics([name for name, _, _ in COLUMNS])
+            metrics = {name: run.metrics[name] for name, _, _ in COLUMNS}
             rows.append(
                 {
                     "controller": f"{run.name} ({run.preset})",
@@ -420,7 +429,7 @@ def controller_findings(rep: SpatialReport) -> list[tuple[str, fnd.Finding]]:
     out = []
     for key, _preset, case in CASES:
         fo, smc = rep.run(key, "fosmc"), rep.run(key, "smc")
-        mf, ms = fo.result.metrics(), smc.result.metrics()
+        mf, ms = fo.metrics, smc.metrics
         for metric, label, scale, unit, lower in COMPARED:
             out.append(compare_metric(mf[metric], ms[metric], fo.name, smc.name, case, label, scale, unit, lower))
     return out
@@ -456,7 +465,7 @@ def headline(rep: SpatialReport) -> list[fnd.Finding]:
         signs = []
         for key, _p, case in CASES:
             fo, smc = rep.run(key, "fosmc"), rep.run(key, "smc")
-            a, b = smc.result.metrics()[metric], fo.result.metrics()[metric]
+            a, b = smc.metrics[metric], fo.metrics[metric]
             r = fnd.relative(a, b)
             signs.append(np.sign(b - a))
             parts.append(f"{case} {_n(b * scale)} against {_n(a * scale)} {unit} ({'+' if r > 0 else ''}{_pct(r)})")
@@ -478,8 +487,8 @@ def sensing_findings(rep: SpatialReport) -> list[fnd.Finding]:
     out = []
     for ckey, _l, _o in CONTROLLERS:
         ideal, real = rep.run(ENCODERS_TWIN, ckey), rep.run(ENCODERS[0], ckey)
-        mi = ideal.result.metrics([n for n, _t, _s in COLUMNS])
-        mr = real.result.metrics([n for n, _t, _s in COLUMNS])
+        mi = ideal.metrics
+        mr = real.metrics
         parts = []
         for name, title, scale in COLUMNS:
             a, b = mi[name], mr[name]
@@ -490,7 +499,7 @@ def sensing_findings(rep: SpatialReport) -> list[fnd.Finding]:
             parts.append(f"{title}: {_n(a * scale)} → {_n(b * scale)} ({change})")
         out.append(fnd.Finding(f"{ideal.name}, true state → encoders + FK + 200 Hz drives: " + "; ".join(parts) + "."))
     fo, smc = rep.run(ENCODERS[0], "fosmc"), rep.run(ENCODERS[0], "smc")
-    mf, ms = fo.result.metrics(), smc.result.metrics()
+    mf, ms = fo.metrics, smc.metrics
     for name, title, scale in COLUMNS:
         label, _, unit = title.rpartition(" (")
         unit = unit.rstrip(")") if label else ""
@@ -540,7 +549,7 @@ def tension_sentences(rep: SpatialReport) -> list[fnd.Finding]:
     by_robot: dict[str, dict[str, Any]] = {}
     for run in rep.runs.values():
         by_robot.setdefault(run.result.experiment.robot_base, {})[run.label] = (
-            run.result.metrics(),
+            run.metrics,
             run.result.counters,
         )
     for base, runs in by_robot.items():
@@ -573,7 +582,7 @@ def _controller_table(rep: SpatialReport) -> tuple[list[str], list[list[str]]]:
     found = controller_findings(rep)
     k = 0
     for key, _p, case in CASES:
-        mf, ms = rep.run(key, "fosmc").result.metrics(), rep.run(key, "smc").result.metrics()
+        mf, ms = rep.run(key, "fosmc").metrics, rep.run(key, "smc").metrics
         for metric, label, scale, unit, _lower in COMPARED:
             a, b = ms[metric], mf[metric]
             r = fnd.relative(a, b)
@@ -606,7 +615,7 @@ def _runs_table(rep: SpatialReport) -> str:
     header = ["run", "status"] + [t for _k, t, _s in cols] + [n for _k, n in COUNTERS] + ["events by kind"]
     rows = []
     for run in rep.runs.values():
-        m = run.result.metrics()
+        m = run.metrics
         rows.append(
             [run.label, run.result.message]
             + [_n(m[k] * s) for k, _t, s in cols]
@@ -715,7 +724,7 @@ def render(rep: SpatialReport, folder: Path, out: Path | None = None) -> str:
         H.section(
             "The paper's conditions for n = 6",
             H.findings_list(condition_sentences(rep)),
-            _conditions_table(SimpleNamespace(conditions=rep.conditions)),
+            _conditions_table(SimpleNamespace(conditions=rep.conditions)),  # type: ignore[arg-type]
             anchor="conditions",
         )
     )
