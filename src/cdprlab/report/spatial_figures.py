@@ -70,7 +70,7 @@ def plot_path_3d(result, ax: Axes | None = None) -> Axes:
     _equal_3d(ax, np.vstack([Xd[:, :3], X[:, :3]]))
     ax.set_xlabel("x (m)", fontsize=8)
     ax.set_ylabel("y (m)", fontsize=8)
-    ax.set_zlabel("z (m)", fontsize=8)  # type: ignore[union-attr]
+    ax.set_zlabel("z (m)", fontsize=8, labelpad=8)  # type: ignore[union-attr]
     ax.tick_params(labelsize=7)
     ax.legend(fontsize=7, loc="upper left")
     err = float(np.max(np.linalg.norm(Xd[:, :3] - X[:, :3], axis=1), initial=0.0))
@@ -150,7 +150,7 @@ def plot_tension_margin(result, ax: Axes | None = None) -> Axes:
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("lowest τ_i - t_min (N)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="lower right")
     return ax
 
 
