@@ -408,19 +408,21 @@ def compare_metric(
     v = fnd.verdict(smc, fo)
     r = fnd.relative(smc, fo)
     a, b = smc * scale, fo * scale
+    points = "percentage points" if unit == "%" else unit
     if v == "not comparable" or not (np.isfinite(a) and np.isfinite(b)):
         return "n/a", fnd.Finding(f"{case}: the {label} cannot be compared ({_n(b)} against {_n(a)} {unit}).")
-    points = "percentage points" if unit == "%" else unit
-    margin = f"{_n(abs(b - a))} {points}" + (f", {_pct(abs(r))}" if np.isfinite(r) else "")
+    unit = f" {unit}" if unit else ""  # a share or a count has no unit
+    points = f" {points}" if points else ""
+    margin = f"{_n(abs(b - a))}{points}" + (f", {_pct(abs(r))}" if np.isfinite(r) else "")
     if v == "about the same":
-        head = f"{case}: {fo_name} and {smc_name} have about the same {label}: {_n(b)} against {_n(a)} {unit}"
+        head = f"{case}: {fo_name} and {smc_name} have about the same {label}: {_n(b)} against {_n(a)}{unit}"
         if a == b:
             return "same", fnd.Finding(head + " (identical).", "neutral")
         side = "lower" if b < a else "higher"
         text = head + f"; the {fo_name} value is {side} by {margin}, inside the ±{fnd.TIE * 100:g} % band."
         return "same", fnd.Finding(text, "neutral")
     better = (v == "lower") == lower
-    text = f"{case}: {fo_name} has a {v} {label} than {smc_name}: {_n(b)} against {_n(a)} {unit} ({margin} {v})."
+    text = f"{case}: {fo_name} has a {v} {label} than {smc_name}: {_n(b)} against {_n(a)}{unit} ({margin} {v})."
     return ("better", fnd.Finding(text, "better")) if better else ("worse", fnd.Finding(text, "not-better"))
 
 
