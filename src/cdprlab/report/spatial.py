@@ -501,23 +501,6 @@ def sensing_findings(rep: SpatialReport) -> list[fnd.Finding]:
             parts.append(f"{title}: {_n(a * scale)} → {_n(b * scale)} ({change})")
         out.append(fnd.Finding(f"{ideal.name}, true state → encoders + FK + 200 Hz drives: " + "; ".join(parts) + "."))
     fo, smc = rep.run(ENCODERS[0], "fosmc"), rep.run(ENCODERS[0], "smc")
-    exp = fo.result.experiment
-    if exp.sensing.measurement_delay:  # type: ignore[attr-defined]
-        speed = float(np.sqrt(np.mean(np.sum(fo.result.Xd_dot[:, :3] ** 2, axis=1))))
-        lag, seen = speed * exp.simulation.dt, fo.metrics["estimation_rmse"]
-        share = abs(seen - lag) / seen if seen > 0 else float("inf")
-        out.append(
-            fnd.Finding(
-                f"The estimation error compares the measured position (one sample old) with the true one now: at the "
-                f"path's RMS speed of {_n(speed)} m/s one sample of {exp.simulation.dt * 1e3:g} ms is "
-                f"{_n(lag * 1e6)} um, against {_n(seen * 1e6)} um measured in the FO-SMC run: "
-                + (
-                    f"the delay accounts for it within {share * 100:.0f} % (the encoder resolution does not)."
-                    if share < 0.2
-                    else "the delay alone does not account for it."
-                )
-            )
-        )
     mf, ms = fo.metrics, smc.metrics
     for name, title, scale in COLUMNS:
         label, _, unit = title.rpartition(" (")
