@@ -151,17 +151,18 @@ def failure_row(metric_names: Sequence[str], status: str, message: str) -> dict[
 
 def run_one(base: Base, spec: RunSpec, returns: str = "metrics", metric_names: Sequence[str] | None = None):
     """One run as a metric row (dict) or a Result; a CdprlabError becomes a row with status "error"."""
-    from cdprlab.metrics import METRICS
+    from cdprlab.metrics import METRICS, metrics_for
 
-    names = list(metric_names) if metric_names is not None else list(METRICS)
+    names = list(metric_names) if metric_names is not None else None
     start = time.perf_counter()
     try:
         exp = derive(base, spec.overrides, spec.seed)
+        names = metrics_for(exp.robot) if names is None else names  # default: what this robot kind defines
         result = simulate_checked(exp)
     except CdprlabError as exc:
         if returns == "results":
             raise
-        row = failure_row(names, "error", f"{type(exc).__name__}: {exc}")
+        row = failure_row(list(METRICS) if names is None else names, "error", f"{type(exc).__name__}: {exc}")
         row["wall_time"] = time.perf_counter() - start
         return row
     if returns == "results":
@@ -246,16 +247,17 @@ def simulate_many(
     each chunk.
     """
     from cdprlab.experiment import Experiment, load_experiment
-    from cdprlab.metrics import METRICS
+    from cdprlab.metrics import METRICS, metrics_for
 
     if returns not in ("metrics", "results"):
         raise ConfigError("simulate_many", "returns", f'must be "metrics" or "results", got {returns!r}')
-    names = list(metrics) if metrics is not None else list(METRICS)
+    given = [experiments] if isinstance(experiments, Experiment | str | Path) else list(experiments)
+    exps: list[Experiment] = [e if isinstance(e, Experiment) else load_experiment(e) for e in given]
+    # default: the metrics the first experiment's robot kind defines (planar or spatial)
+    names = list(metrics) if metrics is not None else metrics_for(exps[0].robot) if exps else list(METRICS)
     unknown = [m for m in names if m not in METRICS]
     if unknown:
         raise ConfigError("simulate_many", "metrics", f"unknown metric {unknown[0]!r} (known: {', '.join(METRICS)})")
-    given = [experiments] if isinstance(experiments, Experiment | str | Path) else list(experiments)
-    exps: list[Experiment] = [e if isinstance(e, Experiment) else load_experiment(e) for e in given]
     if isinstance(overrides, Mapping) or overrides is None:
         per_run = [dict(overrides or {})] * len(exps)
     else:

@@ -85,6 +85,15 @@ REGISTRY: dict[str, Metric] = {
 }
 #: name -> description (the registry's text, for tables and messages)
 METRICS = {name: metric.description for name, metric in REGISTRY.items()}
+#: metrics only one robot kind defines (the other kind's runs give NaN for them)
+SPATIAL_ONLY = ("rmse_z", "rmse_rx", "rmse_ry", "rmse_rz", "rmse_rotation", "max_error_rotation")
+PLANAR_ONLY = ("rmse_phi", "max_error_x", "max_error_y", "max_error_phi", "settling_time")
+
+
+def metrics_for(robot) -> list[str]:
+    """The registered metrics a run of ``robot`` defines (planar or spatial), in registry order."""
+    skip = PLANAR_ONLY if getattr(robot, "kind", "planar") == "spatial" else SPATIAL_ONLY
+    return [name for name in METRICS if name not in skip]
 
 
 def accumulator_names(channels: Iterable[str]) -> list[str]:
