@@ -242,7 +242,7 @@ def simulate_many(
     ``simulation.seed`` is a child of ``SeedSequence(seed)`` (``seed`` defaults to the first
     experiment's ``simulation.seed``), so the results do not depend on scheduling.
     ``returns`` is "metrics" (a dict per run: status, message, the metrics named in
-    ``metrics`` (default: all of cdprlab.metrics.METRICS), wall_time) or "results" (a
+    ``metrics`` (default: those its robot kind defines, cdprlab.metrics.metrics_for), wall_time) or "results" (a
     Result per run; a CdprlabError then raises). ``progress(done, total)`` is called after
     each chunk.
     """
