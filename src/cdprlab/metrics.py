@@ -75,9 +75,25 @@ REGISTRY: dict[str, Metric] = {
         "rad", "RMS of the orientation estimation error (planar: phi; spatial: rotation angle)"
     ),
     "fk_failed_steps": Metric("", "control samples whose forward kinematics did not converge"),
+    # spatial runs only (NaN for a planar run, as the planar-only rmse_phi, settling_time, ... for a spatial one)
+    "rmse_z": Metric("m", "RMS of e_z (m; spatial runs)"),
+    "rmse_rx": Metric("rad", "RMS of the x component of the rotation error log(R_d R^T) (rad; spatial runs)"),
+    "rmse_ry": Metric("rad", "RMS of the y component of the rotation error log(R_d R^T) (rad; spatial runs)"),
+    "rmse_rz": Metric("rad", "RMS of the z component of the rotation error log(R_d R^T) (rad; spatial runs)"),
+    "rmse_rotation": Metric("rad", "RMS of the rotation error angle |log(R_d R^T)| (rad; spatial runs)"),
+    "max_error_rotation": Metric("rad", "largest rotation error angle |log(R_d R^T)| over the recorded samples"),
 }
 #: name -> description (the registry's text, for tables and messages)
 METRICS = {name: metric.description for name, metric in REGISTRY.items()}
+#: metrics only one robot kind defines (the other kind's runs give NaN for them)
+SPATIAL_ONLY = ("rmse_z", "rmse_rx", "rmse_ry", "rmse_rz", "rmse_rotation", "max_error_rotation")
+PLANAR_ONLY = ("rmse_phi", "max_error_x", "max_error_y", "max_error_phi", "settling_time")
+
+
+def metrics_for(robot) -> list[str]:
+    """The registered metrics a run of ``robot`` defines (planar or spatial), in registry order."""
+    skip = PLANAR_ONLY if getattr(robot, "kind", "planar") == "spatial" else SPATIAL_ONLY
+    return [name for name in METRICS if name not in skip]
 
 
 def accumulator_names(channels: Iterable[str]) -> list[str]:
@@ -200,7 +216,7 @@ def compute_metrics(
     ``transient``: seconds left out of the ``*_tracking`` metrics (at most half the run).
     """
     if result.X.shape[1] == 7:  # a spatial run: its own channels (spatial_metrics)
-        return spatial_metrics(result, names, hf_cutoff)
+        return spatial_metrics(result, names, hf_cutoff, transient)
     acc = result.accumulators
     cnt = result.counters
     n = max(acc["samples"], 1.0)
@@ -244,13 +260,16 @@ def compute_metrics(
         **estimation_errors(result.measured),
         "fk_failed_steps": float(cnt.get("fk_failed_steps", 0)),
     }
-    return out if names is None else {k: out[k] for k in names}
+    return out if names is None else _select(out, names)
 
 
-def spatial_metrics(result, names: Iterable[str] | None = None, hf_cutoff: float = 15.0) -> dict[str, float]:
+def spatial_metrics(
+    result, names: Iterable[str] | None = None, hf_cutoff: float = 15.0, transient: float = 2.0
+) -> dict[str, float]:
     """The metrics of a spatial run (pose X (N, 7)): the position error rho = |p_d - p| (m) as the planar
     rmse/max_error/ise/iae/itae, RMS per channel (x, y, z in m; rx, ry, rz, the rotation vector of
-    R_d R^T, in rad), the rotation error |log(R_d R^T)| (rad), effort, chattering, tensions, counts."""
+    R_d R^T, in rad), the rotation error |log(R_d R^T)| (rad), effort, chattering, tensions, counts, the
+    position error after the transient (*_tracking) and the estimation errors (:func:`estimation_errors`)."""
     from cdprlab.models.spatial import quaternion_log, quaternion_multiply
 
     acc = result.accumulators
@@ -286,4 +305,21 @@ def spatial_metrics(result, names: Iterable[str] | None = None, hf_cutoff: float
         "infeasible_steps": float(cnt["infeasible_steps"]),
         "saturated_steps": float(cnt["saturated_steps"]),
     }
-    return out if names is None else {k: out[k] for k in names}
+    out |= _spatial_tracking(result, transient, duration)
+    out |= {**estimation_errors(result.measured), "fk_failed_steps": float(cnt.get("fk_failed_steps", 0))}
+    return out if names is None else _select(out, names)
+
+
+def _spatial_tracking(result, transient: float, duration: float) -> dict[str, float]:
+    """rmse_tracking and max_error_tracking of a spatial run: rho = |p_d - p| over the recorded samples after
+    the transient (``transient`` s, at most half the run), as the planar metrics of the same names."""
+    late = result.t >= min(transient, 0.5 * duration)
+    if not late.any():
+        return {"rmse_tracking": float("nan"), "max_error_tracking": float("nan")}
+    rho = np.linalg.norm(result.Xd[late, :3] - result.X[late, :3], axis=1)
+    return {"rmse_tracking": float(np.sqrt(np.mean(rho**2))), "max_error_tracking": float(rho.max())}
+
+
+def _select(out: dict[str, float], names: Iterable[str]) -> dict[str, float]:
+    """The requested metrics; a registered metric this robot kind does not define is NaN (not applicable)."""
+    return {k: out[k] if k in out or k not in REGISTRY else float("nan") for k in names}

@@ -288,11 +288,12 @@ class Result:
 
         return compute_metrics(self, names=names)
 
-    def write(self, folder: str | Path) -> Path:
-        """Write the run to ``folder`` atomically (complete or absent)."""
+    def write(self, folder: str | Path, formats=("csv",)) -> Path:
+        """Write the run to ``folder`` atomically (complete or absent); ``formats`` adds "parquet" / "mat"
+        time series beside timeseries.csv (:func:`cdprlab.io.write_timeseries`)."""
         from cdprlab.io import write_result
 
-        return write_result(self, Path(folder))
+        return write_result(self, Path(folder), formats)
 
 
 def preflight(experiment: Experiment) -> None:
