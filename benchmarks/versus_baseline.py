@@ -43,23 +43,26 @@ print(json.dumps(out))
 
 
 _COLD = r"""
-import json, time
+import json, sys, time
 t0 = time.perf_counter()
 from cdprlab.experiment import load_experiment, preset_names
 from cdprlab.simulation import simulate
 compile_s = 0.0
-for name in preset_names():
+names = sys.argv[1:] or preset_names()
+for name in names:
     r = simulate(load_experiment(name, {"simulation.duration": 0.01, "simulation.check_workspace": False}))
     compile_s += r.info["load_time"]
 print(json.dumps({"compile_s": compile_s, "process_s": time.perf_counter() - t0}))
 """
 
 
-def cold_compile(src: Path) -> dict[str, float]:
-    """Compile every preset's loop in a fresh process with empty numba and cdprlab caches."""
+def cold_compile(src: Path, presets: tuple[str, ...] = ()) -> dict[str, float]:
+    """Compile the loops of ``presets`` (default: every preset of ``src``) in a fresh process with empty
+    numba and cdprlab caches."""
     with tempfile.TemporaryDirectory(prefix="cdprlab-cold-") as cache:
         env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_CACHE_DIR": cache, "CDPRLAB_CACHE_DIR": cache}
-        proc = subprocess.run([sys.executable, "-c", _COLD], env=env, capture_output=True, text=True, check=True)
+        cmd = [sys.executable, "-c", _COLD, *presets]
+        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
@@ -113,8 +116,31 @@ def measure(quick: bool) -> dict[str, Any]:
     out: dict[str, Any] = {"new": new, "baseline": old if base_src is not None else None, "limit_c": _limit_c()}
     if not quick:
         out["cold_new"] = cold_compile(ROOT / "src")
-        out["cold_baseline"] = cold_compile(base_src) if base_src is not None else None
+        if base_src is not None:
+            out.update(cold_versus(base_src))
     return out
+
+
+def baseline_presets(base_src: Path) -> tuple[str, ...]:
+    """The presets the baseline commit has (the cold compile ratio compares the same loops on both sides)."""
+    return tuple(sorted(p.stem for p in (base_src / "cdprlab" / "data" / "experiments").glob("*.toml")))
+
+
+def cold_versus(base_src: Path, rounds: int = 1) -> dict[str, Any]:
+    """Cold compiles of the baseline's presets, alternating baseline and this code (the machine's load
+    varies), with the load average before each."""
+    names = baseline_presets(base_src)
+    runs: list[dict[str, Any]] = []
+    for _ in range(rounds):
+        for side, src in (("baseline", base_src), ("new", ROOT / "src")):
+            load = os.getloadavg()[0]
+            runs.append({"side": side, "load_1min": round(load, 2), **cold_compile(src, names)})
+    return {
+        "cold_presets": list(names),
+        "cold_runs": runs,
+        "cold_baseline": {"compile_s": min(r["compile_s"] for r in runs if r["side"] == "baseline")},
+        "cold_new_same_presets": {"compile_s": min(r["compile_s"] for r in runs if r["side"] == "new")},
+    }
 
 
 def versus_baseline(quick: bool) -> list[dict[str, Any]]:
@@ -139,15 +165,23 @@ def versus_baseline(quick: bool) -> list[dict[str, Any]]:
             rows.append(row("versus baseline", f"paper-case2, {subs} sub-step(s), limit.c (min)", c, "ns/step"))
             rows.append(row("versus baseline", f"paper-case2, {subs} sub-step(s): new / limit.c", new / c, "x"))
     if "cold_new" in got:
-        new_s = got["cold_new"]["compile_s"]
-        rows.append(row("compile", "cold compile of every preset's loop, this code", new_s, "s"))
+        rows.append(row("compile", "cold compile of every preset's loop, this code", got["cold_new"]["compile_s"], "s"))
         if got.get("cold_baseline"):
+            new_s = got["cold_new_same_presets"]["compile_s"]
             old_s = got["cold_baseline"]["compile_s"]
-            rows.append(row("compile", f"cold compile of every preset's loop, {BASELINE}", old_s, "s"))
+            what = f"cold compile of the {len(got['cold_presets'])} presets {BASELINE} has"
+            rows.append(row("compile", f"{what}, this code", new_s, "s"))
+            rows.append(row("compile", f"{what}, {BASELINE}", old_s, "s"))
             rows.append(row("compile", "cold compile: new / baseline", new_s / old_s, "x", "<= 2", new_s / old_s <= 2))
     return rows
 
 
 if __name__ == "__main__":
-    result = measure("--quick" in sys.argv)
-    print(json.dumps(result, indent=1))
+    if "--cold" in sys.argv:  # only the cold compiles of the baseline's presets, alternating old and new
+        base = _baseline_src()
+        if base is None:
+            raise SystemExit(f"cannot extract {BASELINE}")
+        n_rounds = int(sys.argv[sys.argv.index("--cold") + 1]) if sys.argv[-1] != "--cold" else 1
+        print(json.dumps(cold_versus(base, n_rounds), indent=1))
+    else:
+        print(json.dumps(measure("--quick" in sys.argv), indent=1))

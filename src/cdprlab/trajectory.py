@@ -19,7 +19,7 @@ from numba import njit
 from cdprlab import config
 from cdprlab.config import field
 from cdprlab.core.component import Built
-from cdprlab.core.kernels import JIT_INLINE
+from cdprlab.core.kernels import JIT, JIT_INLINE
 from cdprlab.errors import ConfigError
 
 POINT, CIRCLE, LEMNISCATE, QUINTIC, TABLE = range(5)
@@ -163,14 +163,14 @@ def _phase(t, omega, ramp):
     return omega * (0.5 * ramp + (t - ramp)), omega, 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT)
 def _point(params, table, t, out):
     out[0] = params[0]
     out[1] = params[1]
     out[2] = params[2]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT)
 def _circle(params, table, t, out):
     th, w, a = _phase(t, params[3], params[4])
     ang = params[5] + th
@@ -186,7 +186,7 @@ def _circle(params, table, t, out):
     out[7] = R * c * a - R * s * w * w
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT)
 def _lemniscate(params, table, t, out):
     th, w, a = _phase(t, params[3], params[4])
     A = params[2]
@@ -203,7 +203,7 @@ def _lemniscate(params, table, t, out):
     out[7] = A * (c2 * a - 2.0 * s2 * w * w)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT)
 def _quintic(params, table, t, out):
     T = params[7]
     tau = (t - params[6]) / T
@@ -223,7 +223,7 @@ def _quintic(params, table, t, out):
         out[6 + k] = delta * dds
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT)
 def _table(params, table, t, out):
     """Linear interpolation of the spline samples; hold at rest after the end."""
     step = params[0]

@@ -15,8 +15,10 @@ from numba import njit
 from cdprlab.jit import NO_RUNTIME
 
 JIT = {"cache": True, "error_model": "numpy", **NO_RUNTIME}
-#: for the small steps called once or more per control step: inlined into the loop, which saves
-#: passing their tuples of arrays (each array is ~7 machine words) through a call
+#: for the thin steps the loop calls (unpack a tuple, call the math): inlined into the loop, which saves
+#: passing their tuples of arrays (~7 machine words per array) through a call. The math they call is
+#: plain JIT, compiled once per process and shared by every generated loop: numba re-types and
+#: re-optimises an inlined body in every loop it reaches (docs/performance.md, compile).
 JIT_INLINE = {**JIT, "inline": "always"}
 
 # event kinds
@@ -175,7 +177,7 @@ def sensor_init(sensor):
     sensor[2][2] = 0.0  # the sample counter of the history
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT)
 def sense(y, sensor, t, Xm, Xdm, events, counters):
     """What the controller measures: the true pose and twist, plus Gaussian noise and quantisation.
 

@@ -67,6 +67,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from cdprlab.fractional.exponentials import DEFAULT_HORIZON, soe_kernel
+from cdprlab.jit import NO_RUNTIME
 
 __all__ = [
     "Caputo",
@@ -319,9 +320,9 @@ def _oustaloup_step(params, state, x, out, nch):
         out[c] = v
 
 
-# inline='always': inlined into its njit callers (the controllers, caputo_run), which saves the
-# reference counting on its array arguments at every call (see docs/performance.md).
-@njit(cache=True, inline="always")
+# Compiled once and called (not inlined into every generated loop, which cost most of the cold
+# compile); without numba's runtime, so the call does no reference counting on its arrays.
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def caputo_step(code, params, state, x, out):
     """Write D^alpha x_n into ``out`` and advance ``state`` (see the module docstring).
 
