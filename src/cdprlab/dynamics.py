@@ -156,13 +156,20 @@ def forward_dynamics(Xdot, u, J, Jdot, dyn, wext, Xddot, Meq, heq, h, qbias, rhs
 
 @njit(cache=True, error_model="numpy")
 def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
-    """Eq. (13): tau = (I_m qddot + D qdot + F_c sgn(qdot) - u) / r."""
+    """Eq. (13): tau = (I_m qddot + D qdot + F_c sgn(qdot) - u) / r, with qdot = J Xdot / r and
+    qddot = (J Xddot + Jdot Xdot) / r, for every cable (the one implementation: the plant's
+    recorded tensions and the allocation's predicted ones).
+
+    Xdot, Xddot (3,) twist and acceleration; u (m,) drum torques (N m); J, Jdot (m, 3); dyn the packed
+    parameters (:data:`NDYN`); tension (m,) out, N.
+    """
     r = dyn[RADIUS]
     Im = dyn[ACT_INERTIA]
     D = dyn[ACT_DAMPING]
     Fc = dyn[ACT_COULOMB]
     vs = dyn[COULOMB_SCALE]
-    inv_r = 1.0 / r
+    # divisions by r (not products with 1 / r): the allocation's arithmetic, which the FO-SMC's sign
+    # switching amplifies; the plant's tensions are only recorded, so theirs may move by an ulp
     for i in range(J.shape[0]):
         Ld = J[i, 0] * Xdot[0] + J[i, 1] * Xdot[1] + J[i, 2] * Xdot[2]
         Ldd = (
@@ -173,9 +180,8 @@ def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
             + Jdot[i, 1] * Xdot[1]
             + Jdot[i, 2] * Xdot[2]
         )
-        qdot = Ld * inv_r
-        qddot = Ldd * inv_r
-        tension[i] = (Im * qddot + D * qdot + _coulomb(Fc, qdot, vs) - u[i]) * inv_r
+        qdot = Ld / r
+        tension[i] = (Im * Ldd / r + D * qdot + _coulomb(Fc, qdot, vs) - u[i]) / r
 
 
 @njit(cache=True, error_model="numpy")

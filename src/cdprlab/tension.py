@@ -34,7 +34,7 @@ from numba import njit
 
 from cdprlab.core.component import I_CONSTANT, I_RADIUS, M_DYN, M_HEQ, M_INFO, M_J, M_JDOT, M_MEQ, Built
 from cdprlab.core.kernels import C_INFEASIBLE, INFEASIBLE, JIT, JIT_INLINE, STOPPED_INFEASIBLE, event
-from cdprlab.dynamics import solve3
+from cdprlab.dynamics import cable_tensions, solve3
 from cdprlab.errors import InfeasibleTensions
 from cdprlab.jit import NO_RUNTIME
 
@@ -174,34 +174,6 @@ def choose_lambda(tau_p, d, lo, hi, method, fallback, previous):
         lam = (wl * L + wu * U) / (wl + wu)
     keep = tau_p.shape[0] + d.shape[0]  # noqa: F841 (one exit, last uses here: see trajectory.reference)
     return lam, feasible
-
-
-@njit(cache=True, error_model="numpy")
-def tension_map(Xdot, Xddot_hat, J, Jdot, dyn, u_p, tau_p):
-    """Predicted tensions (eq. 13) of u_p under the predicted acceleration Xddot_hat.
-
-    The same equation as :func:`cdprlab.dynamics.cable_tensions` with its divisions written
-    differently (/ r instead of * (1 / r)); merged, the allocation's rounding changes by ~1e-16,
-    which the FO-SMC's sign switching amplifies to ~3e-9 in s over the lemniscate preset, beyond
-    the 1e-9 agreement with the saved baselines (tests/test_baseline.py) kept for this refactor.
-    """
-    r = dyn[4]
-    Im = dyn[5]
-    D = dyn[6]
-    Fc = dyn[7]
-    vs = dyn[14]
-    for i in range(J.shape[0]):
-        Ld = J[i, 0] * Xdot[0] + J[i, 1] * Xdot[1] + J[i, 2] * Xdot[2]
-        Ldd = (
-            J[i, 0] * Xddot_hat[0]
-            + J[i, 1] * Xddot_hat[1]
-            + J[i, 2] * Xddot_hat[2]
-            + Jdot[i, 0] * Xdot[0]
-            + Jdot[i, 1] * Xdot[1]
-            + Jdot[i, 2] * Xdot[2]
-        )
-        qdot = Ld / r
-        tau_p[i] = (Im * Ldd / r + D * qdot + Fc * np.tanh(qdot / vs) - u_p[i]) / r
 
 
 # ----- static distribution (plain Python, any number of cables) -----
@@ -688,7 +660,7 @@ def allocate_redundant(
 # status 0 or cdprlab.core.kernels.STOPPED_INFEASIBLE, lambda the recorded internal force.
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT)
 def _predicted_tensions(model, P, JtJ, w, Xdot, v, u_p, tau_p, xdd_hat, vres):
     """u_p = (J^T)^+ v and the tensions eq. (13) predicts for it under the model's acceleration."""
     Meq, heq, J, Jdot, info, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_JDOT], model[M_INFO], model[M_DYN]
@@ -704,7 +676,7 @@ def _predicted_tensions(model, P, JtJ, w, Xdot, v, u_p, tau_p, xdd_hat, vres):
     for a in range(n):
         vres[a] = v[a] - heq[a]
     solve3(Meq, vres, xdd_hat)
-    tension_map(Xdot, xdd_hat, J, Jdot, dyn, u_p, tau_p)
+    cable_tensions(Xdot, xdd_hat, u_p, J, Jdot, dyn, tau_p)
 
 
 @njit(**JIT)
