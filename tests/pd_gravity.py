@@ -42,9 +42,9 @@ class PDGravity:
 
     allocates = True
 
-    def check(self, source: str) -> None:
-        parse_gain(self.Kp, source, "controller.Kp")
-        parse_gain(self.Kd, source, "controller.Kd")
+    def check(self, source: str, n: int = 3) -> None:
+        parse_gain(self.Kp, source, "controller.Kp", n=n)
+        parse_gain(self.Kd, source, "controller.Kd", n=n)
         check_jacobian(self.jacobian, source)
 
     def build(self, robot, pose, dt: float, n_steps: int, n: int = 3) -> Built:

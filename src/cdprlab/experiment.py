@@ -290,7 +290,7 @@ class Experiment:
         changes: dict[str, Any] = {}
         for section in _SECTION_BUILDERS:
             if section in touched:
-                changes[section] = _build_section(section, data, self.source, None)
+                changes[section] = _build_section(section, data, self.source, None, getattr(self.robot, "dof", 3))
         if "name" in touched:
             changes["name"] = _check_name(data, self.source)
         exp = dataclasses.replace(self, **changes)
@@ -424,7 +424,8 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
         "robot" if robot_data else "",
     )
 
-    sections = {name: _build_section(name, data, source, base_dir) for name in _SECTION_BUILDERS}
+    n = getattr(robot, "dof", 3)
+    sections = {name: _build_section(name, data, source, base_dir, n) for name in _SECTION_BUILDERS}
     name = _check_name(data, source)
     exp = Experiment(
         robot=robot,
@@ -443,7 +444,8 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     return exp
 
 
-def _build_controller(data: dict[str, Any], source: str, base_dir: Path | None) -> Controller:
+def _build_controller(data: dict[str, Any], source: str, base_dir: Path | None, n: int = 3) -> Controller:
+    """The [controller] section, its gains checked for the robot's n degrees of freedom."""
     ctrl_data = dict(data.get("controller", {"type": "hold"}))
     kind = ctrl_data.get("type")
     if kind not in CONTROLLERS:
@@ -453,7 +455,7 @@ def _build_controller(data: dict[str, Any], source: str, base_dir: Path | None) 
             f"unknown or missing {kind!r} (known: {', '.join(CONTROLLERS)})",
         )
     controller: Controller = config.build(CONTROLLERS[kind], ctrl_data, source, "controller")
-    controller.check(source)
+    controller.check(source, n)
     return controller
 
 
@@ -516,7 +518,9 @@ def _build_disturbance(data: dict[str, Any], source: str, base_dir: Path | None)
     return disturbance_from_mapping(table, source, base_dir)
 
 
-def _build_section(section: str, data: dict[str, Any], source: str, base_dir: Path | None) -> Any:
+def _build_section(section: str, data: dict[str, Any], source: str, base_dir: Path | None, n: int = 3) -> Any:
+    if section == "controller":  # its gains are checked for the robot's n degrees of freedom
+        return _build_controller(data, source, base_dir, n)
     return _SECTION_BUILDERS[section](data, source, base_dir)
 
 

@@ -72,6 +72,26 @@ def parse_gain(value, source: str, key: str, positive_definite: bool = True, n: 
     return arr
 
 
+def channel_gains(value, source: str, key: str, n: int = 3) -> np.ndarray:
+    """A positive gain per channel, given as a scalar (the same on every channel) or a list of n values.
+
+    Returns shape (n,); a wrong length or a non-positive entry is a ConfigError naming ``key``.
+    """
+    try:
+        if not isinstance(value, np.ndarray):
+            require_numbers(value, source, key)
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(source, key, f"expected a number or {n} numbers, got {value!r}") from None
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    elif arr.shape != (n,):
+        raise ConfigError(source, key, f"expected a number or {n} numbers (one per channel), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr) & (arr > 0.0)):
+        raise ConfigError(source, key, f"entries must be finite and positive, got {arr.tolist()}")
+    return np.ascontiguousarray(arr)
+
+
 @functools.lru_cache(maxsize=256)
 def _spd_problem(matrix: bytes, n: int = 3) -> str:
     """ "" if the n x n float64 matrix (as bytes) is symmetric positive definite, else the problem

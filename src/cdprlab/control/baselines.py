@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from cdprlab.config import field
-from cdprlab.control.base import check_jacobian, matvec, model_output, parse_gain, scratch
+from cdprlab.control.base import channel_gains, check_jacobian, matvec, model_output, parse_gain, scratch
 from cdprlab.core.component import I_RADIUS, M_GRAVITY, M_HEQ, M_INFO, M_MEQ, Built
 from cdprlab.core.kernels import JIT_INLINE
 from cdprlab.errors import ConfigError
@@ -98,10 +98,10 @@ class RobustPID:
 
     allocates = True
 
-    def check(self, source: str) -> None:
+    def check(self, source: str, n: int = 3) -> None:
         for name in ("Kp", "Kd"):
-            parse_gain(getattr(self, name), source, f"controller.{name}")
-        Ki = parse_gain(self.Ki, source, "controller.Ki", positive_definite=False)
+            parse_gain(getattr(self, name), source, f"controller.{name}", n=n)
+        Ki = parse_gain(self.Ki, source, "controller.Ki", positive_definite=False, n=n)
         if np.linalg.eigvalsh(0.5 * (Ki + Ki.T)).min() < 0:
             raise ConfigError(source, "controller.Ki", "must be positive semi-definite")
         check_jacobian(self.jacobian, source)
@@ -124,9 +124,9 @@ class ComputedTorque:
 
     allocates = True
 
-    def check(self, source: str) -> None:
-        parse_gain(self.Kp, source, "controller.Kp")
-        parse_gain(self.Kd, source, "controller.Kd")
+    def check(self, source: str, n: int = 3) -> None:
+        parse_gain(self.Kp, source, "controller.Kp", n=n)
+        parse_gain(self.Kd, source, "controller.Kd", n=n)
         check_jacobian(self.jacobian, source)
 
     def build(self, robot, pose, dt: float, n_steps: int, n: int = 3) -> Built:
@@ -140,17 +140,22 @@ class SuperTwisting:
 
     type: str = "super-twisting"
     Lambda: Any = field((10.0, 10.0, 10.0), check="positive", doc="surface gain (1/s)")
-    k1: Vec3 = field((1.5, 1.5, 1.5), check="positive", doc="gain of |s|^(1/2) sgn(s)")
-    k2: Vec3 = field((2.0, 2.0, 2.0), check="positive", doc="gain of the integral of sgn(s)")
+    k1: Any = field((1.5, 1.5, 1.5), check="positive", doc="gain of |s|^(1/2) sgn(s), a number or one per channel")
+    k2: Any = field(
+        (2.0, 2.0, 2.0), check="positive", doc="gain of the integral of sgn(s), a number or one per channel"
+    )
     jacobian: str = field("constant", doc='controller model: "constant" or "full"')
     nominal_pose: Vec3 = field((0.0, 0.0, 0.0), doc="pose of the constant J")
 
     allocates = True
 
-    def check(self, source: str) -> None:
-        parse_gain(self.Lambda, source, "controller.Lambda")
+    def check(self, source: str, n: int = 3) -> None:
+        parse_gain(self.Lambda, source, "controller.Lambda", n=n)
+        channel_gains(self.k1, source, "controller.k1", n)
+        channel_gains(self.k2, source, "controller.k2", n)
         check_jacobian(self.jacobian, source)
 
     def build(self, robot, pose, dt: float, n_steps: int, n: int = 3) -> Built:
-        data = (parse_gain(self.Lambda, "", "", n=n), np.array(self.k1, float), np.array(self.k2, float), np.zeros(n))
+        k1, k2 = channel_gains(self.k1, "", "k1", n), channel_gains(self.k2, "", "k2", n)
+        data = (parse_gain(self.Lambda, "", "", n=n), k1, k2, np.zeros(n))
         return Built({"control": f"{__name__}:super_twisting_step"}, data + scratch(n))

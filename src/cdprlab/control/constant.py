@@ -20,7 +20,7 @@ class NoControl:
 
     allocates = False
 
-    def check(self, source: str) -> None:
+    def check(self, source: str, n: int = 3) -> None:
         return None
 
     def build(self, robot, pose, dt: float, n_steps: int, n: int = 3) -> Built:
@@ -40,7 +40,7 @@ class Hold:
 
     allocates = False
 
-    def check(self, source: str) -> None:
+    def check(self, source: str, n: int = 3) -> None:
         return None
 
     def torques(self, robot, pose) -> np.ndarray:

@@ -66,13 +66,13 @@ class FractionalPID:
 
     allocates = True
 
-    def check(self, source: str) -> None:
+    def check(self, source: str, n: int = 3) -> None:
         for key, order in (("lam", self.lam), ("mu", self.mu)):
             if not 0.0 < order <= 1.0:
                 raise ConfigError(source, f"controller.{key}", f"must lie in (0, 1], got {order}")
-        parse_gain(self.Kp, source, "controller.Kp")
-        parse_gain(self.Kd, source, "controller.Kd")
-        Ki = parse_gain(self.Ki, source, "controller.Ki", positive_definite=False)
+        parse_gain(self.Kp, source, "controller.Kp", n=n)
+        parse_gain(self.Kd, source, "controller.Kd", n=n)
+        Ki = parse_gain(self.Ki, source, "controller.Ki", positive_definite=False, n=n)
         if np.linalg.eigvalsh(0.5 * (Ki + Ki.T)).min() < 0:
             raise ConfigError(source, "controller.Ki", "must be positive semi-definite")
         if self.fractional_method not in METHOD_CODES:

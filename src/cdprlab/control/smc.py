@@ -91,11 +91,11 @@ class FractionalSMC:
 
     allocates = True
 
-    def check(self, source: str) -> None:
+    def check(self, source: str, n: int = 3) -> None:
         if not 0.0 < self.alpha <= 1.0:
             raise ConfigError(source, "controller.alpha", f"must lie in (0, 1], got {self.alpha}")
-        parse_gain(self.Lambda, source, "controller.Lambda")
-        parse_gain(self.K, source, "controller.K")
+        parse_gain(self.Lambda, source, "controller.Lambda", n=n)
+        parse_gain(self.K, source, "controller.K", n=n)
         if self.switching not in SWITCHING:
             raise ConfigError(
                 source,
