@@ -122,7 +122,7 @@ def reproduce(
     """Run the reproduction into ``out`` (written atomically) and return the folder.
 
     ``overrides`` (dotted keys) apply to every run; ``quick`` uses tiny sweeps and a short
-    animation; ``workers`` > 1 runs the sweeps on a process pool.
+    animation; ``workers`` > 1 runs the sweeps on the studies' Dask LocalCluster of that many processes.
     """
     from cdprlab.checks import paper_conditions
     from cdprlab.simulation import simulate

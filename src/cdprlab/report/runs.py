@@ -7,8 +7,6 @@ overrides (``--set``, applied to every run), the run's own condition (``disturba
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -56,43 +54,3 @@ class RunSummary:
     counters: dict[str, int]
     wall_time: float
     extra: dict[str, Any] = field(default_factory=dict)
-
-
-def summarize(result, label: str = "", params: dict[str, Any] | None = None) -> RunSummary:
-    return RunSummary(
-        label=label,
-        params=dict(params or {}),
-        status=result.status,
-        message=result.message,
-        metrics=result.metrics(),
-        counters=dict(result.counters),
-        wall_time=result.wall_time,
-    )
-
-
-def _run_one(job: tuple[str, str | Path, dict[str, Any], dict[str, Any]]) -> RunSummary:
-    from cdprlab.simulation import simulate
-
-    label, preset, overrides, params = job
-    return summarize(simulate(build_experiment(preset, overrides), check=True), label, params)
-
-
-def run_jobs(
-    jobs: Sequence[tuple[str, str | Path, dict[str, Any], dict[str, Any]]],
-    workers: int = 1,
-    advance: Callable[[], None] | None = None,
-) -> list[RunSummary]:
-    """Run (label, preset, overrides, params) jobs, serially or on a process pool; results in job order."""
-    out: list[RunSummary] = []
-    if workers <= 1 or len(jobs) < 2:
-        for job in jobs:
-            out.append(_run_one(job))
-            if advance:
-                advance()
-        return out
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        for summary in pool.map(_run_one, jobs):
-            out.append(summary)
-            if advance:
-                advance()
-    return out

@@ -3,7 +3,9 @@
 Each sweep returns a data object (metrics on the grid); figures.py plots it. The swept
 runs differ from the main runs only in the swept keys and in ``simulation.check_workspace
 = false``: the path check depends on the robot, the path and the duration alone, which
-the sweep does not change, and the main runs have already made it.
+the sweep does not change, and the main runs have already made it. The runs go through the
+studies' engine (:func:`cdprlab.batch.run_chunks` on :func:`cdprlab.studies.engine.open_executor`:
+this process, or a Dask LocalCluster of ``workers`` processes), not a pool of their own.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import numpy as np
 from cdprlab.control import FractionalSMC
 from cdprlab.control.base import parse_gain
 from cdprlab.errors import ConfigError
-from cdprlab.report.runs import RunSummary, build_experiment, run_jobs
+from cdprlab.report.runs import RunSummary, build_experiment
 
 SWEEP_METRICS = (
     "rmse",
@@ -33,6 +35,37 @@ SWEEP_METRICS = (
     "saturated_steps",
 )
 NO_PATH_CHECK = {"simulation.check_workspace": False}
+
+
+def run_sweep(
+    jobs: Sequence[tuple[str, str, dict[str, Any], dict[str, Any]]],
+    workers: int = 1,
+    advance: Callable[[], None] | None = None,
+) -> list[RunSummary]:
+    """Run (label, preset, overrides, params) jobs as a study's chunks, one run each; results in job order.
+
+    ``workers`` <= 1 runs them in this process, more on a Dask LocalCluster (the studies'
+    executor); each run's metrics are those of every sweep (:data:`SWEEP_METRICS`).
+    """
+    from cdprlab.batch import RunSpec, run_chunks
+    from cdprlab.studies.engine import open_executor
+
+    chunks: list[tuple[int, Any, list[RunSpec]]] = [
+        (i, (preset, {}), [RunSpec(i, overrides)]) for i, (_, preset, overrides, _) in enumerate(jobs)
+    ]
+
+    def landed(_key: Any, _rows: list) -> None:
+        if advance is not None:
+            advance()
+
+    with open_executor(workers if workers > 1 and len(jobs) > 1 else 0) as (executor, _what):
+        rows = run_chunks(chunks, executor, metric_names=SWEEP_METRICS, on_chunk=landed)
+    out = []
+    for i, (label, _, _, params) in enumerate(jobs):
+        row = rows[i][0]
+        metrics = {m: float(row[m]) for m in SWEEP_METRICS}
+        out.append(RunSummary(label, dict(params), row["status"], row["message"], metrics, {}, float(row["wall_time"])))
+    return out
 
 
 def gain_label(value: Any) -> str:
@@ -84,7 +117,7 @@ class GainSweep:
     @property
     def flags(self) -> np.ndarray:
         """True where a cable went slack or an allocation was infeasible (the rigid model is then invalid)."""
-        vals = [r.counters["slack_samples"] > 0 or r.counters["infeasible_steps"] > 0 for r in self.runs]
+        vals = [r.metrics["slack_share"] > 0 or r.metrics["infeasible_steps"] > 0 for r in self.runs]
         return np.asarray(vals, bool).reshape(self.shape)
 
     def write_csv(self, path: Path) -> Path:
@@ -128,7 +161,7 @@ def gain_sweep(
                     "K": gain_label(k),
                 }
                 jobs.append((f"{preset} L{fl:g} K{fk:g}", preset, ov, params))
-    runs = run_jobs(jobs, workers, advance)
+    runs = run_sweep(jobs, workers, advance)
     base = bases[0]
     bound = uncertainty_bound(base)
     return GainSweep(
@@ -187,7 +220,7 @@ def alpha_sweep(
         for a in alphas:
             ov = {**overrides, **cond, **NO_PATH_CHECK, "controller.alpha": float(a)}
             jobs.append((f"{preset} {key} alpha={a:g}", preset, ov, {"condition": key, "alpha": float(a)}))
-    runs = run_jobs(jobs, workers, advance)
+    runs = run_sweep(jobs, workers, advance)
     return AlphaSweep(
         preset=preset,
         alphas=tuple(float(a) for a in alphas),
