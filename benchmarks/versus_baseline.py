@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -62,8 +63,13 @@ def cold_compile(src: Path, presets: tuple[str, ...] = ()) -> dict[str, float]:
     with tempfile.TemporaryDirectory(prefix="cdprlab-cold-") as cache:
         env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_CACHE_DIR": cache, "CDPRLAB_CACHE_DIR": cache}
         cmd = [sys.executable, "-c", _COLD, *presets]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    # the process's CPU time (user + system), less inflated than the wall time on a shared machine
+    out["cpu_s"] = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    return out
 
 
 def _baseline_src() -> Path | None:
@@ -140,6 +146,8 @@ def cold_versus(base_src: Path, rounds: int = 1) -> dict[str, Any]:
         "cold_runs": runs,
         "cold_baseline": {"compile_s": min(r["compile_s"] for r in runs if r["side"] == "baseline")},
         "cold_new_same_presets": {"compile_s": min(r["compile_s"] for r in runs if r["side"] == "new")},
+        "cold_cpu_baseline": min(r["cpu_s"] for r in runs if r["side"] == "baseline"),
+        "cold_cpu_new": min(r["cpu_s"] for r in runs if r["side"] == "new"),
     }
 
 
@@ -173,6 +181,8 @@ def versus_baseline(quick: bool) -> list[dict[str, Any]]:
             rows.append(row("compile", f"{what}, this code", new_s, "s"))
             rows.append(row("compile", f"{what}, {BASELINE}", old_s, "s"))
             rows.append(row("compile", "cold compile: new / baseline", new_s / old_s, "x", "<= 2", new_s / old_s <= 2))
+            cpu = got["cold_cpu_new"] / got["cold_cpu_baseline"]
+            rows.append(row("compile", "cold compile, CPU time: new / baseline", cpu, "x", "<= 2", cpu <= 2))
     return rows
 
 
