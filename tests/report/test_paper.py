@@ -148,15 +148,15 @@ def test_cli_bad_set_is_one_line_and_exit_2(tmp_path):
 
 
 def test_process_pool_gives_the_serial_numbers():
-    from cdprlab.report.runs import run_jobs
+    from cdprlab.report.sweeps import run_sweep
 
     jobs = [
         (f"a{a}", "paper-case2", {"simulation.duration": 0.5, "controller.alpha": a}, {"alpha": a}) for a in (0.7, 0.9)
     ]
-    serial = run_jobs(jobs, workers=1)
-    pooled = run_jobs(jobs, workers=2)
+    serial = run_sweep(jobs, workers=1)
+    pooled = run_sweep(jobs, workers=2)  # the studies' Dask LocalCluster
     assert [r.label for r in pooled] == ["a0.7", "a0.9"]
     for s, p in zip(serial, pooled, strict=True):
         np.testing.assert_equal(s.metrics, p.metrics)  # NaN (e.g. no samples after the transient) equals NaN
-        assert s.counters == p.counters
+        assert s.status == p.status
     assert serial[0].metrics["rmse"] != serial[1].metrics["rmse"]  # the override reached the runs
