@@ -23,9 +23,9 @@ from numba import njit
 
 from cdprlab.core.component import M_DYN, M_HEQ, M_J, M_JDOT, M_MEQ
 from cdprlab.core.kernels import C_EVENTS, JIT, NCOUNT
+from cdprlab.dynamics import cable_tensions as planar_cable_tensions
 from cdprlab.dynamics import solve3
 from cdprlab.models.spatial import cable_tensions, solve_spd
-from cdprlab.tension import tension_map
 
 # One control period of the loop's roles plus the allocated tensions: the measurement (pose, twist)
 # comes from the caller, the state lives in the components' arrays as in the closed loop.
@@ -75,7 +75,7 @@ def planar_tensions(model, Xdot, u, tens):
     tau, rhs, xdd = tens[0], tens[1], tens[2]
     _model_wrench(model, u, rhs)
     solve3(model[M_MEQ], rhs, xdd)
-    tension_map(Xdot, xdd, model[M_J], model[M_JDOT], model[M_DYN], u, tau)
+    planar_cable_tensions(Xdot, xdd, u, model[M_J], model[M_JDOT], model[M_DYN], tau)
 
 
 @njit(**JIT)
@@ -92,9 +92,9 @@ TENSION_STEPS = {3: f"{__name__}:planar_tensions", 6: f"{__name__}:spatial_tensi
 
 def compiled_step(steps: dict[str, str]) -> Any:
     """The njit function of one control period (:data:`STEP_TEMPLATE`) from the components' steps."""
-    from cdprlab.core.loop import _generated
+    from cdprlab.core.loop import generated_function
 
-    return _generated(steps, STEP_TEMPLATE, STEP_ROLES, "control_step")
+    return generated_function(steps, STEP_TEMPLATE, STEP_ROLES, "control_step")
 
 
 class SteppingController:
