@@ -1,6 +1,7 @@
 """Every preset (and variants reaching each controller, Caputo method, allocation method and
 sensing option) gives the results saved before the component core (tests/baseline/, written
-by tests/baseline/make_baseline.py from commit 92505f9).
+by tests/baseline/make_baseline.py from commit 92505f9; the presets of make_baseline.LATER_BASELINE
+from the merge that introduced them).
 
 Time series: per channel, max_k |a_k - b_k| / max(max_k |b_k|, FLOOR) <= 1e-9, with FLOOR =
 1e-6 in the channel's SI unit (m, rad, m/s, N, N m, s): a channel whose whole range is below
@@ -60,7 +61,7 @@ def test_every_preset_has_a_baseline():
     from cdprlab.experiment import preset_names
 
     for name in preset_names():
-        assert name in make_baseline.AFTER_BASELINE or (HERE / f"{name}.npz").is_file(), name
+        assert (HERE / f"{name}.npz").is_file(), name
 
 
 @pytest.mark.parametrize("case", list(CASES))

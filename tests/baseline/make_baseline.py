@@ -6,8 +6,10 @@ methods and sensing options the presets do not use, and writes one compressed ``
 run into this folder: the time series (t, X, Xdot, Xd, Xd_dot, u, tension, s, disturbance,
 internal_force), the counters, the accumulators and the metrics. Full-length presets keep
 every 10th recorded sample, the 2 s variants every 5th (the whole set stays ~2 MB).
-The files were written from commit 92505f9 (before the component core); tests/test_baseline.py
-compares the current code with them.
+The files were written from commit 92505f9 (before the component core), except those of
+LATER_BASELINE: presets on parts 92505f9 did not have, written from the code that introduced
+them (``python tests/baseline/make_baseline.py NAME ...`` writes only the named cases).
+tests/test_baseline.py compares the current code with them all.
 """
 
 from __future__ import annotations
@@ -124,20 +126,17 @@ VARIANTS: dict[str, tuple[str, dict, int]] = {
 }
 
 
-# presets on parts the code of 92505f9 did not have ([sensing] encoders, [drives]): no baseline can
-# exist; tests/test_reference_loop.py covers the rest of each with those sections set back to ideal
-AFTER_BASELINE = {"paper-case2-encoders", "ipanema3-helix-encoders"}
-# the real-cable true plants (issue 13: [cables]) did not exist either; their ideal twins have baselines
-AFTER_BASELINE |= {"ipanema3-elastic", "cogiro-sag"}
+# presets on parts the code of 92505f9 did not have ([sensing] encoders, [drives], [cables] real-cable
+# true plants): saved from the merge that introduced them (2026-12-16), so later changes are checked
+# too; tests/test_reference_loop.py covers the rest of the encoder presets with those sections ideal
+LATER_BASELINE = {"paper-case2-encoders", "ipanema3-helix-encoders", "ipanema3-elastic", "cogiro-sag"}
 
 
 def cases() -> dict[str, tuple[str, dict, int]]:
     """Every preset at full length, then the variants."""
     from cdprlab.experiment import preset_names
 
-    out: dict[str, tuple[str, dict, int]] = {
-        name: (name, {}, PRESET_EVERY) for name in preset_names() if name not in AFTER_BASELINE
-    }
+    out: dict[str, tuple[str, dict, int]] = {name: (name, {}, PRESET_EVERY) for name in preset_names()}
     out.update(VARIANTS)
     return out
 
@@ -162,8 +161,14 @@ def run_case(preset: str, overrides: dict, every: int) -> dict[str, np.ndarray]:
     return data
 
 
-def main() -> int:
-    for name, (preset, overrides, every) in cases().items():
+def main(names: list[str]) -> int:
+    """Write the named cases (all when none is named)."""
+    chosen = {k: v for k, v in cases().items() if not names or k in names}
+    unknown = set(names) - set(chosen)
+    if unknown:
+        print(f"unknown cases: {sorted(unknown)}", file=sys.stderr)
+        return 2
+    for name, (preset, overrides, every) in chosen.items():
         data = run_case(preset, overrides, every)
         np.savez_compressed(HERE / f"{name}.npz", **data)
         print(f"{name}: {data['status']}, {data['t'].shape[0]} samples", file=sys.stderr)
@@ -171,4 +176,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main(sys.argv[1:]))

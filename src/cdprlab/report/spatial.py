@@ -162,6 +162,13 @@ def _experiment(preset: str, overrides: dict[str, Any], controller: dict[str, An
 
 def _check_experiments(overrides: dict[str, Any]) -> None:
     """Build every experiment first so that a bad override fails before any work."""
+    kind = overrides.get("controller.type", "fosmc")
+    if kind != "fosmc":  # before loading: another controller's default gains would fail first, naming them
+        raise ConfigError(
+            "--set",
+            "controller.type",
+            f"the spatial report compares the fosmc controllers; got {kind!r} (use `cdprlab run` for others)",
+        )
     for _key, preset, _label in _all_cases():
         for ckey, _clabel, cover in CONTROLLERS:
             exp = _experiment(preset, overrides, cover)
