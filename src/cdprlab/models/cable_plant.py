@@ -55,6 +55,7 @@ from cdprlab.models.spatial import (
     solve_spd,
 )
 from cdprlab.models.spatial import plant_rhs as _ideal_rhs
+from cdprlab.models.spatial_model import state_check
 
 #: the cable models a ``[cables]`` table can name
 CABLE_MODELS = ("ideal", "elastic", "hefty", "catenary")
@@ -314,18 +315,9 @@ def cable_tensions(y, dy, u, plant, tau_out):
 @njit(**JIT)
 def cable_check(y, det, plant):
     """0, or why the run diverged: non-finite state (1), origin outside the frame (2), M_p (3), catenary (4)."""
-    box, opts = plant[15], plant[3]
-    if opts[O_FAILED] > 0.0:
+    if plant[3][O_FAILED] > 0.0:
         return REASON_CATENARY
-    for c in range(y.shape[0]):
-        if not np.isfinite(y[c]):
-            return 1
-    for a in range(3):
-        if y[a] <= box[2 * a] or y[a] >= box[2 * a + 1]:
-            return 2
-    if not det > 0.0:
-        return 3
-    return 0
+    return state_check(y, det, plant[15])
 
 
 # hefty plant tuple: the ideal spatial plant's (geom, dyn, J, rates, vel, accel, box) then

@@ -74,7 +74,13 @@ def plant_tensions(y, dy, u, plant, tau):
 @njit(**JIT)
 def plant_check(y, det, plant):
     """0, or why the run diverged: non-finite state (1), origin outside the frame's box (2), M_eq (3)."""
-    box = plant[6]
+    return state_check(y, det, plant[6])
+
+
+@njit(**JIT)
+def state_check(y, det, box):
+    """0, or why a spatial state diverged: non-finite (1), origin outside box = (x0, x1, y0, y1, z0, z1) (2),
+    a mass matrix whose factorisation's pivot product det is not positive (3)."""
     for c in range(y.shape[0]):
         if not np.isfinite(y[c]):
             return 1

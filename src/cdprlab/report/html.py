@@ -63,6 +63,13 @@ def table(header: Sequence[str], rows: Iterable[Sequence[Any]], numeric: Sequenc
     return f'<div class="scroll"><table><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table></div>'
 
 
+def files_table(folder: Path) -> str:
+    """The table of the files a report wrote beside its page (sizes in kB), the per-run folders left out."""
+    files = sorted(p for p in folder.rglob("*") if p.is_file() and "runs" not in p.relative_to(folder).parts[:1])
+    rows = [[str(p.relative_to(folder)), f"{p.stat().st_size / 1e3:.0f}"] for p in files]
+    return table(["file", "size (kB)"], rows, numeric=[False, True])
+
+
 def findings_list(findings: Iterable[Any]) -> str:
     items = "".join(f'<li class="{esc(f.kind)}">{esc(f.text)}</li>' for f in findings)
     return f'<ul class="findings">{items}</ul>'

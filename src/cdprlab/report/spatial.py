@@ -771,19 +771,11 @@ def render(rep: SpatialReport, folder: Path, out: Path | None = None) -> str:
                 "controller.alpha=0.7 for the FO-SMC runs, or --set uncertainty.mass_scale=1.5); for one run, "
                 "edit a TOML file and use cdprlab run."
             ),
-            H.table(
-                ["file", "size (kB)"],
-                [[str(p.relative_to(folder)), f"{p.stat().st_size / 1e3:.0f}"] for p in _listing(folder)],
-                numeric=[False, True],
-            ),
+            H.files_table(folder),
             anchor="files",
         )
     )
     return H.page("cdprlab: spatial cable robots, FO-SMC against SMC", meta, body)
-
-
-def _listing(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.rglob("*") if p.is_file() and "runs" not in p.relative_to(folder).parts[:1])
 
 
 def _sensing_section(rep: SpatialReport, figs: Path) -> str:
