@@ -291,6 +291,8 @@ def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else list(argv)
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not when started with SIGINT ignored
         signal.signal(signal.SIGINT, _interrupted)
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:  # a job scheduler's stop cleans up like Ctrl-C
+        signal.signal(signal.SIGTERM, _terminated)
     # overflow in a user's absurd value is refused or recorded as an event; numpy's warning is a second voice
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     io.COMMAND = shlex.join(["cdprlab", *args])
@@ -304,6 +306,9 @@ def main(argv: list[str] | None = None) -> None:
     except RunEndedEarly as exc:
         error_line(str(exc))
         sys.exit(3)
+    except Terminated:
+        error_line("terminated (SIGTERM); temporary folders removed, a study resumes with the same command")
+        sys.exit(128 + signal.SIGTERM)
     except KeyboardInterrupt:
         error_line("interrupted (Ctrl-C); temporary folders removed, a study resumes with the same command")
         sys.exit(130)
@@ -337,6 +342,19 @@ def _interrupted(signum, frame) -> None:
 
         quiet_dask()
     raise KeyboardInterrupt
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be so that the same clean-up (temporary folders, locks, cluster) runs."""
+
+
+def _terminated(signum, frame) -> None:
+    """SIGTERM (a scheduler or ``kill``): silence Dask as for Ctrl-C, then unwind through the same clean-up."""
+    if "distributed" in sys.modules:
+        from cdprlab.studies.engine import quiet_dask
+
+        quiet_dask()
+    raise Terminated
 
 
 def ctx_name(exc: Exception) -> str:

@@ -118,12 +118,12 @@ def test_run_into_a_running_study_is_refused_and_the_study_completes(data, tmp_p
     assert [r["run"] for r in rows] == list(range(40))
 
 
-def _interrupt_when(proc: subprocess.Popen, ready, timeout: float = 120) -> None:
+def _interrupt_when(proc: subprocess.Popen, ready, timeout: float = 120, signum: int = signal.SIGINT) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and proc.poll() is None and not ready():
         time.sleep(0.005)
     assert proc.poll() is None, proc.communicate()[1]
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
 
 
 def test_ctrl_c_exits_130_clean_and_resumable(data, tmp_path):
@@ -172,6 +172,33 @@ def test_ctrl_c_during_reproduce_leaves_no_temporary_folder(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and err.count("\n") == 1, err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_sigterm_during_reproduce_cleans_up_like_ctrl_c(tmp_path):
+    out = tmp_path / "paper"
+    cmd = [sys.executable, "-m", "cdprlab.cli", "reproduce", "paper", "--quick", "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _interrupt_when(proc, lambda: any(tmp_path.glob(".paper.tmp-*/runs/*/summary.json")), signum=signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert err.count("\n") == 1 and "terminated (SIGTERM)" in err and "Traceback" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_sigterm_during_a_study_leaves_it_resumable(data, tmp_path):
+    study_file = bigger(data, tmp_path)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cdprlab.cli", "montecarlo", str(study_file), "--out", str(out), "--workers", "0"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _interrupt_when(proc, lambda: len(finished(out / "chunks")) >= 2, signum=signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM and "terminated" in err, err
+    assert leftovers(tmp_path) == [] and not (tmp_path / f".out{LOCK_SUFFIX}").exists()
+    assert 2 <= len(finished(out / "chunks")) < 40
+    again = cli(*cmd[3:])
+    assert again.returncode == 0, again.stderr
+    runs = [r["run"] for r in read_rows(out / "report" / "metrics.parquet")]
+    assert runs == list(range(2 * 40))  # every sample once under each of the study's two controllers
 
 
 def test_leftovers_of_a_kill_are_removed_by_the_next_run(tmp_path):
