@@ -312,6 +312,10 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         error_line("interrupted (Ctrl-C); temporary folders removed, a study resumes with the same command")
         sys.exit(130)
+    except BrokenPipeError:
+        # the reader of stdout went away (`cdprlab robots | head`): stop quietly, as a Unix filter does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.exit(128 + signal.SIGPIPE)
     except OSError as exc:
         # the machine refused a write (full disk, read-only, no permission): not a bug of cdprlab
         if exc.errno not in ENVIRONMENT_ERRNOS:

@@ -91,62 +91,38 @@ def _run_claimed(kind, study_name, out: Path, workers, scheduler, scheduler_file
     console.print(f"report: [bold]{report}[/bold]  ({time.perf_counter() - start:.1f} s)")
 
 
+#: the study commands and their help lines; one signature serves all three
+COMMANDS = {
+    "sweep": "Run a parameter sweep (grid x controllers x samples); resumable.",
+    "montecarlo": "Run a Monte Carlo robustness study (uncertain parameters x controllers); resumable.",
+    "tune": "Tune each controller with CMA-ES on the same scenarios and budget, then validate; resumable.",
+}
+
+
+def _command(kind: str):
+    def command(
+        study: StudyArg,
+        out: OutOpt,
+        workers: WorkersOpt = 2,
+        scheduler: SchedulerOpt = None,
+        scheduler_file: SchedulerFileOpt = None,
+        dashboard: DashboardOpt = False,
+        fresh: FreshOpt = False,
+        timeout: TimeoutOpt = 10.0,
+        large: LargeOpt = False,
+        tls_ca_file: CaOpt = None,
+        tls_cert: CertOpt = None,
+        tls_key: KeyOpt = None,
+    ) -> None:
+        _run(kind, study, out, workers, scheduler, scheduler_file, dashboard, fresh, timeout, large,
+             (tls_ca_file, tls_cert, tls_key))  # fmt: skip
+
+    command.__name__ = kind
+    command.__doc__ = COMMANDS[kind]
+    return command
+
+
 def register(app: typer.Typer) -> None:
     """Add the study commands to the ``cdprlab`` app."""
-
-    @app.command()
-    def sweep(
-        study: StudyArg,
-        out: OutOpt,
-        workers: WorkersOpt = 2,
-        scheduler: SchedulerOpt = None,
-        scheduler_file: SchedulerFileOpt = None,
-        dashboard: DashboardOpt = False,
-        fresh: FreshOpt = False,
-        timeout: TimeoutOpt = 10.0,
-        large: LargeOpt = False,
-        tls_ca_file: CaOpt = None,
-        tls_cert: CertOpt = None,
-        tls_key: KeyOpt = None,
-    ) -> None:
-        """Run a parameter sweep (grid x controllers x samples); resumable."""
-        _run("sweep", study, out, workers, scheduler, scheduler_file, dashboard, fresh, timeout, large,
-             (tls_ca_file, tls_cert, tls_key))  # fmt: skip
-
-    @app.command()
-    def montecarlo(
-        study: StudyArg,
-        out: OutOpt,
-        workers: WorkersOpt = 2,
-        scheduler: SchedulerOpt = None,
-        scheduler_file: SchedulerFileOpt = None,
-        dashboard: DashboardOpt = False,
-        fresh: FreshOpt = False,
-        timeout: TimeoutOpt = 10.0,
-        large: LargeOpt = False,
-        tls_ca_file: CaOpt = None,
-        tls_cert: CertOpt = None,
-        tls_key: KeyOpt = None,
-    ) -> None:
-        """Run a Monte Carlo robustness study (uncertain parameters x controllers); resumable."""
-        _run("montecarlo", study, out, workers, scheduler, scheduler_file, dashboard, fresh, timeout, large,
-             (tls_ca_file, tls_cert, tls_key))  # fmt: skip
-
-    @app.command()
-    def tune(
-        study: StudyArg,
-        out: OutOpt,
-        workers: WorkersOpt = 2,
-        scheduler: SchedulerOpt = None,
-        scheduler_file: SchedulerFileOpt = None,
-        dashboard: DashboardOpt = False,
-        fresh: FreshOpt = False,
-        timeout: TimeoutOpt = 10.0,
-        large: LargeOpt = False,
-        tls_ca_file: CaOpt = None,
-        tls_cert: CertOpt = None,
-        tls_key: KeyOpt = None,
-    ) -> None:
-        """Tune each controller with CMA-ES on the same scenarios and budget, then validate; resumable."""
-        _run("tune", study, out, workers, scheduler, scheduler_file, dashboard, fresh, timeout, large,
-             (tls_ca_file, tls_cert, tls_key))  # fmt: skip
+    for kind in COMMANDS:
+        app.command(name=kind)(_command(kind))
