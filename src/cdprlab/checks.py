@@ -148,12 +148,22 @@ def paper_conditions(exp, result=None) -> dict[str, Any]:
     ctrl = exp.controller
     if not isinstance(ctrl, FractionalSMC):
         return {}
-    if getattr(exp.robot, "kind", "planar") == "spatial":  # n = 6: cdprlab.spatial_checks
-        from cdprlab.spatial_checks import spatial_conditions
+    if getattr(exp.robot, "kind", "planar") == "spatial":  # n = 6: the estimates of cdprlab.spatial_checks
+        from cdprlab import spatial_checks
 
-        return spatial_conditions(exp, result)
-    K = parse_gain(ctrl.K, "", "K")
-    bound = uncertainty_bound(exp)
+        n, estimate, observed, note = 6, spatial_checks.uncertainty_estimate, spatial_checks.observed_uncertainty, (
+            "n = 6 (x, y, z in m/s^2; rx, ry, rz in rad/s^2); Delta estimated along the desired path with the "
+            "nominal full-J model's torques; observed: true minus nominal acceleration for the applied torques"
+        )  # fmt: skip
+    else:
+        n, estimate, observed, note = 3, uncertainty_bound, observed_uncertainty, (
+            "Delta estimated before the run along the desired path (model mismatch and disturbance at the "
+            "desired motion; without the internal force and the switching term); Delta observed: the true "
+            "plant's acceleration minus the nominal model's prediction for the applied torques, at every "
+            "recorded sample of the run"
+        )  # fmt: skip
+    K = parse_gain(ctrl.K, exp.source, "controller.K", n=n)
+    bound = estimate(exp)
     delta_max = float(np.linalg.norm(list(bound.values())))
     lam_min_k = float(np.linalg.eigvalsh(K).min())
     sw: dict[str, Any] = {
@@ -162,19 +172,14 @@ def paper_conditions(exp, result=None) -> dict[str, Any]:
         "delta_per_axis": bound,
         "satisfied_estimate": lam_min_k > delta_max,
         "satisfied": lam_min_k > delta_max,
-        "note": (
-            "Delta estimated before the run along the desired path (model mismatch and disturbance at the "
-            "desired motion; without the internal force and the switching term); Delta observed: the true "
-            "plant's acceleration minus the nominal model's prediction for the applied torques, at every "
-            "recorded sample of the run"
-        ),
+        "note": note,
     }
     if result is not None and result.t.size:
-        seen = observed_uncertainty(result)
+        seen = observed(result)
         sw["delta_per_axis_observed"] = seen
         sw["delta_max_observed"] = float(np.linalg.norm(list(seen.values())))
         sw["satisfied"] = lam_min_k > sw["delta_max_observed"]
-    conditions = {"switching_gain_43": sw, "matignon_48": ctrl.matignon()}
+    conditions = {"switching_gain_43": sw, "matignon_48": ctrl.matignon(n)}
     if result is not None:
         result.info["paper_conditions"] = conditions
     return conditions

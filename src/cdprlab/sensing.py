@@ -134,6 +134,49 @@ def _apply_step(X, step, n, out, tmp):
         _rotate_quat(out[3:7], step[3], step[4], step[5], tmp)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _fk_views(work, m, n, p):
+    """The scratch of :func:`fk_work` cut into its views: two m-vectors, two (m, n), two (n, n), two n-vectors,
+    a pose, a rotation matrix and 8 floats."""
+    off = 0
+    v0 = work[off : off + m]
+    off += m
+    v1 = work[off : off + m]
+    off += m
+    G0 = work[off : off + m * n].reshape((m, n))
+    off += m * n
+    G1 = work[off : off + m * n].reshape((m, n))
+    off += m * n
+    A0 = work[off : off + n * n].reshape((n, n))
+    off += n * n
+    A1 = work[off : off + n * n].reshape((n, n))
+    off += n * n
+    g = work[off : off + n]
+    off += n
+    step = work[off : off + n]
+    off += n
+    Xt = work[off : off + p]
+    off += p
+    R = work[off : off + 9].reshape((3, 3))
+    off += 9
+    return v0, v1, G0, G1, A0, A1, g, step, Xt, R, work[off : off + 8]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _normal_equations(G, r, sign, g, A, m, n):
+    """g = sign G^T r and A = G^T G (n x n) for the first m rows of G."""
+    for a in range(n):
+        s = 0.0
+        for i in range(m):
+            s += G[i, a] * r[i]
+        g[a] = sign * s
+        for b in range(n):
+            s = 0.0
+            for i in range(m):
+                s += G[i, a] * G[i, b]
+            A[a, b] = s
+
+
 @njit(cache=True, error_model="numpy")
 def fk_solve(geom, lengths, X, tol, max_iter, work):
     """Levenberg-Marquardt forward kinematics, in place on the pose X (warm start = its value).
@@ -145,29 +188,7 @@ def fk_solve(geom, lengths, X, tol, max_iter, work):
     """
     m = geom.shape[0]
     n = 3 if geom.shape[1] == 4 else 6
-    p = X.shape[0]
-    off = 0
-    res = work[off : off + m]
-    off += m
-    res_t = work[off : off + m]
-    off += m
-    G = work[off : off + m * n].reshape((m, n))
-    off += m * n
-    Gt = work[off : off + m * n].reshape((m, n))
-    off += m * n
-    A = work[off : off + n * n].reshape((n, n))
-    off += n * n
-    Af = work[off : off + n * n].reshape((n, n))
-    off += n * n
-    g = work[off : off + n]
-    off += n
-    step = work[off : off + n]
-    off += n
-    Xt = work[off : off + p]
-    off += p
-    R = work[off : off + 9].reshape((3, 3))
-    off += 9
-    tmp = work[off : off + 8]
+    res, res_t, G, Gt, A, Af, g, step, Xt, R, tmp = _fk_views(work, m, n, X.shape[0])
     cost = _fk_residual(geom, lengths, X, R, res, G)
     mu = 1e-6  # nearly Gauss-Newton from a good start; raised only when a step fails
     status = FK_MAX_ITER
@@ -181,16 +202,7 @@ def fk_solve(geom, lengths, X, tol, max_iter, work):
         shortest = min(shortest, lengths[i])
     while it < max_iter:
         it += 1
-        for a in range(n):
-            s = 0.0
-            for i in range(m):
-                s += G[i, a] * res[i]
-            g[a] = -s
-            for b in range(n):
-                s = 0.0
-                for i in range(m):
-                    s += G[i, a] * G[i, b]
-                A[a, b] = s
+        _normal_equations(G, res, -1.0, g, A, m, n)
         accepted = False
         while not accepted:
             for a in range(n):
@@ -204,7 +216,7 @@ def fk_solve(geom, lengths, X, tol, max_iter, work):
             cost_t = _fk_residual(geom, lengths, Xt, R, res_t, Gt)
             if cost_t <= cost:
                 accepted = True
-                for c in range(p):
+                for c in range(X.shape[0]):
                     X[c] = Xt[c]
                 for i in range(m):
                     res[i] = res_t[i]
@@ -375,25 +387,7 @@ def differential_fk_step(geom, lengths_prev, lengths, X, work):
     """
     m = geom.shape[0]
     n = 3 if geom.shape[1] == 4 else 6
-    p = X.shape[0]
-    off = 0
-    ones = work[off : off + m]
-    off += m
-    res = work[off : off + m]
-    off += m
-    G = work[off : off + m * n].reshape((m, n))
-    off += m * n + m * n
-    A = work[off : off + n * n].reshape((n, n))
-    off += 2 * n * n
-    g = work[off : off + n]
-    off += n
-    step = work[off : off + n]
-    off += n
-    Xt = work[off : off + p]
-    off += p
-    R = work[off : off + 9].reshape((3, 3))
-    off += 9
-    tmp = work[off : off + 8]
+    ones, res, G, _, A, _, g, step, Xt, R, tmp = _fk_views(work, m, n, X.shape[0])
     for i in range(m):
         ones[i] = 1.0
     # at unit lengths the residual's Jacobian rows are d_i = p + R b_i - a_i and r_i = (|d_i|^2 - 1) / 2
@@ -402,20 +396,13 @@ def differential_fk_step(geom, lengths_prev, lengths, X, work):
         inv = 1.0 / np.sqrt(1.0 + 2.0 * res[i])
         for a in range(n):
             G[i, a] *= inv  # row i of J: d_i^T / L_i (the unit vector, and its moment for rotations)
-    for a in range(n):
-        s = 0.0
-        for i in range(m):
-            s += G[i, a] * (lengths[i] - lengths_prev[i])
-        g[a] = s
-        for b in range(n):
-            s = 0.0
-            for i in range(m):
-                s += G[i, a] * G[i, b]
-            A[a, b] = s
+    for i in range(m):
+        res[i] = lengths[i] - lengths_prev[i]
+    _normal_equations(G, res, 1.0, g, A, m, n)
     if not _cholesky_solve(A, g, n, step):
         return False
     _apply_step(X, step, n, Xt, tmp)
-    for c in range(p):
+    for c in range(X.shape[0]):
         X[c] = Xt[c]
     return True
 

@@ -4,16 +4,14 @@
   tensions in [t_min, t_max] (cdprlab.allocation) for the rigid-body wrench M_p X_d'' + b(X_d, X_d')
   of the nominal robot (gravity and inertia, no disturbance, drums left out: they add J^T terms the
   controller supplies through the torques, not the cables).
-* :func:`spatial_conditions`: eq. (48) (Matignon: |arg eig(-Lambda)| > alpha pi / 2, any n) and eq. (43)
-  (lambda_min(K) > Delta_max), Delta the lumped uncertainty of eq. (31) with 6 channels: estimated
-  along X_d (the true plant's acceleration minus X_d'' under the torques the nominal model computes
-  for X_d'', plus the disturbance), and observed in a run (the true plant's acceleration minus the
-  nominal model's, full J, for the applied torques at every recorded sample).
+* :func:`uncertainty_estimate` and :func:`observed_uncertainty`: for eq. (43) (lambda_min(K) > Delta_max,
+  evaluated by :func:`cdprlab.checks.paper_conditions` for any n), Delta the lumped uncertainty of eq. (31)
+  with 6 channels: estimated along X_d (the true plant's acceleration minus X_d'' under the torques the
+  nominal model computes for X_d'', plus the disturbance), and observed in a run (the true plant's
+  acceleration minus the nominal model's, full J, for the applied torques at every recorded sample).
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 
@@ -93,39 +91,3 @@ def observed_uncertainty(result) -> dict[str, float]:
         delta = _derivative(exp.true_robot, y, u, w) - _derivative(exp.robot, y, u, np.zeros(6))
         worst = np.maximum(worst, np.abs(delta))
     return dict(zip(CHANNELS, map(float, worst), strict=True))
-
-
-def spatial_conditions(exp, result=None) -> dict[str, Any]:
-    """Eqs. (43) and (48) for a spatial FO-SMC experiment (same keys as cdprlab.checks.paper_conditions)."""
-    from cdprlab.control import parse_gain
-
-    ctrl = exp.controller
-    K = parse_gain(ctrl.K, exp.source, "controller.K", n=6)
-    Lam = parse_gain(ctrl.Lambda, exp.source, "controller.Lambda", n=6)
-    bound = uncertainty_estimate(exp)
-    delta_max = float(np.linalg.norm(list(bound.values())))
-    lam_min_k = float(np.linalg.eigvalsh(K).min())
-    sw: dict[str, Any] = {
-        "lambda_min_K": lam_min_k,
-        "delta_max_estimate": delta_max,
-        "delta_per_axis": bound,
-        "satisfied_estimate": lam_min_k > delta_max,
-        "satisfied": lam_min_k > delta_max,
-        "note": (
-            "n = 6 (x, y, z in m/s^2; rx, ry, rz in rad/s^2); Delta estimated along the desired path with the "
-            "nominal full-J model's torques; observed: true minus nominal acceleration for the applied torques"
-        ),
-    }
-    if result is not None and result.t.size:
-        seen = observed_uncertainty(result)
-        sw["delta_per_axis_observed"] = seen
-        sw["delta_max_observed"] = float(np.linalg.norm(list(seen.values())))
-        sw["satisfied"] = lam_min_k > sw["delta_max_observed"]
-    eig = np.linalg.eigvals(-Lam)
-    smallest = float(np.min(np.abs(np.angle(eig))))
-    bound48 = ctrl.alpha * np.pi / 2
-    mat = {"min_abs_arg": smallest, "bound": bound48, "satisfied": bool(smallest > bound48)}
-    conditions = {"switching_gain_43": sw, "matignon_48": mat}
-    if result is not None:
-        result.info["paper_conditions"] = conditions
-    return conditions

@@ -130,9 +130,9 @@ class FractionalSMC:
         data = (scalars, Lam, K, op1.params, op1.state, op2.params, op2.state, *scratch(n))
         return Built({"control": f"{__name__}:fosmc_step"}, data, {"operators": (op1, op2)})
 
-    def matignon(self) -> dict[str, float | bool]:
-        """Eq. (48): |arg(lambda_i(-Lambda))| > alpha pi / 2 for every eigenvalue."""
-        eig = np.linalg.eigvals(-parse_gain(self.Lambda, "", "Lambda"))
+    def matignon(self, n: int = 3) -> dict[str, float | bool]:
+        """Eq. (48) for n degrees of freedom: |arg(lambda_i(-Lambda))| > alpha pi / 2 for every eigenvalue."""
+        eig = np.linalg.eigvals(-parse_gain(self.Lambda, "", "Lambda", n=n))
         margin = float(np.min(np.abs(np.angle(eig)))) - self.alpha * np.pi / 2
         return {
             "min_abs_arg": float(np.min(np.abs(np.angle(eig)))),
