@@ -212,14 +212,9 @@ def reproduce_paper(
     force: ForceOpt = False,
 ) -> None:
     """Reproduce the paper: Cases I and II with and without disturbance, sweeps, animation, report."""
-    from cdprlab.io import output_folder
     from cdprlab.report.paper import reproduce
 
-    start = time.perf_counter()
-    with output_folder(out, "reproduce paper", force=force):
-        folder = reproduce(Path(out), parse_sets(set_), quick=quick, console=console)
-    report = escape(str(folder / "report.html"))
-    console.print(f"report: [bold]{report}[/bold]  (total {time.perf_counter() - start:.1f} s)")
+    _reproduce("paper", reproduce, out, set_, quick, force)
 
 
 @reproduce_app.command("spatial")
@@ -230,12 +225,18 @@ def reproduce_spatial(
     force: ForceOpt = False,
 ) -> None:
     """The spatial robots: IPAnema 3 helix (nominal, disturbed, on encoders) and CoGiRo, FO-SMC against SMC."""
+    from cdprlab.report.spatial import reproduce_spatial
+
+    _reproduce("spatial", reproduce_spatial, out, set_, quick, force)
+
+
+def _reproduce(kind: str, build, out: str, set_: list[str] | None, quick: bool, force: bool) -> None:
+    """Build one report into ``out`` atomically (cdprlab.io.output_folder) and print where it is."""
     from cdprlab.io import output_folder
-    from cdprlab.report.spatial import reproduce_spatial as run_report
 
     start = time.perf_counter()
-    with output_folder(out, "reproduce spatial", force=force):
-        folder = run_report(Path(out), parse_sets(set_), quick=quick, console=console)
+    with output_folder(out, f"reproduce {kind}", force=force):
+        folder = build(Path(out), parse_sets(set_), quick=quick, console=console)
     report = escape(str(folder / "report.html"))
     console.print(f"report: [bold]{report}[/bold]  (total {time.perf_counter() - start:.1f} s)")
 
