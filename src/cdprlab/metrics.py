@@ -218,7 +218,6 @@ def compute_metrics(
     if result.X.shape[1] == 7:  # a spatial run: its own channels (spatial_metrics)
         return spatial_metrics(result, names, hf_cutoff, transient)
     acc = result.accumulators
-    cnt = result.counters
     n = max(acc["samples"], 1.0)
     duration = n / result.experiment.simulation.control_rate
     dt_rec = result.experiment.simulation.dt * result.experiment.simulation.record_every
@@ -249,18 +248,30 @@ def compute_metrics(
         "ise": acc["ise"],
         "itae": acc["itae"],
         "settling_time": settle,
+        **_command_metrics(result, wanted, dt_rec, hf_cutoff),
+        **_sensing_metrics(result),
+    }
+    return out if names is None else _select(out, names)
+
+
+def _command_metrics(result, wanted: set[str], dt_rec: float, hf_cutoff: float) -> dict[str, float]:
+    """The drum-torque and tension metrics, the same for every robot kind."""
+    acc, cnt = result.accumulators, result.counters
+    return {
         "effort": acc["effort"],
         "chattering": acc["total_variation"],
         "hf_share": hf_share(result.u, dt_rec, hf_cutoff) if "hf_share" in wanted else float("nan"),
         "tension_min": acc["tension_min"],
         "tension_max": acc["tension_max"],
-        "slack_share": cnt["slack_samples"] / n,
+        "slack_share": cnt["slack_samples"] / max(acc["samples"], 1.0),
         "infeasible_steps": float(cnt["infeasible_steps"]),
         "saturated_steps": float(cnt["saturated_steps"]),
-        **estimation_errors(result.measured),
-        "fk_failed_steps": float(cnt.get("fk_failed_steps", 0)),
     }
-    return out if names is None else _select(out, names)
+
+
+def _sensing_metrics(result) -> dict[str, float]:
+    """The estimation errors of what the controller measured, and the failed forward kinematics."""
+    return {**estimation_errors(result.measured), "fk_failed_steps": float(result.counters.get("fk_failed_steps", 0))}
 
 
 def spatial_metrics(
@@ -273,7 +284,6 @@ def spatial_metrics(
     from cdprlab.models.spatial import quaternion_log, quaternion_multiply
 
     acc = result.accumulators
-    cnt = result.counters
     n = max(acc["samples"], 1.0)
     sim = result.experiment.simulation
     duration = n / sim.control_rate
@@ -295,18 +305,9 @@ def spatial_metrics(
     out["max_error_rotation"] = float(max(rot, default=float("nan")))
     dt_rec = sim.dt * sim.record_every
     wanted = set(out) | {"hf_share"} if names is None else set(names)
-    out |= {
-        "effort": acc["effort"],
-        "chattering": acc["total_variation"],
-        "hf_share": hf_share(result.u, dt_rec, hf_cutoff) if "hf_share" in wanted else float("nan"),
-        "tension_min": acc["tension_min"],
-        "tension_max": acc["tension_max"],
-        "slack_share": cnt["slack_samples"] / n,
-        "infeasible_steps": float(cnt["infeasible_steps"]),
-        "saturated_steps": float(cnt["saturated_steps"]),
-    }
+    out |= _command_metrics(result, wanted, dt_rec, hf_cutoff)
     out |= _spatial_tracking(result, transient, duration)
-    out |= {**estimation_errors(result.measured), "fk_failed_steps": float(cnt.get("fk_failed_steps", 0))}
+    out |= _sensing_metrics(result)
     return out if names is None else _select(out, names)
 
 
