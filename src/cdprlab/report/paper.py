@@ -7,10 +7,7 @@ gives the same numbers and any run can be repeated with ``cdprlab run``.
 
 from __future__ import annotations
 
-import csv
-import datetime as _dt
 import json
-import shlex
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 import cdprlab
 from cdprlab import assumptions as assumptions_register
@@ -27,6 +23,7 @@ from cdprlab.errors import ConfigError
 from cdprlab.io import atomic_folder
 from cdprlab.report import findings as fnd
 from cdprlab.report import html as H
+from cdprlab.report import page as P
 from cdprlab.report.runs import CASES, CONDITIONS, build_experiment, flat_settings
 from cdprlab.report.sweeps import AlphaSweep, GainSweep, alpha_sweep, gain_sweep
 
@@ -131,21 +128,13 @@ def reproduce(
     out = Path(out)
     overrides = dict(overrides or {})
     rep = Reproduction(overrides=overrides, quick=quick, started=time.perf_counter())
-    rep.date = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
+    rep.date = P.now()
     _check_experiments(overrides)
     lam_f, k_f = (QUICK_LAMBDA_FACTORS, QUICK_K_FACTORS) if quick else (LAMBDA_FACTORS, K_FACTORS)
     alphas = QUICK_ALPHAS if quick else ALPHAS
     n_gain = 2 * len(lam_f) * len(k_f)
     n_alpha = len(CONDITIONS) * len(alphas)
-    progress = Progress(
-        SpinnerColumn(),
-        TextColumn("{task.description:<22}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        disable=console is None,
-    )
+    progress = P.progress_bar(console)
     with atomic_folder(out) as tmp, progress:
         t_main = progress.add_task("main runs", start=False, total=len(CASES) * len(CONDITIONS))
         t_gain = progress.add_task("gain sweep", start=False, total=n_gain)
@@ -170,9 +159,9 @@ def reproduce(
 
         presets = [p for _k, p, _c in CASES]
         progress.start_task(t_gain)
-        rep.gains = gain_sweep(presets, overrides, lam_f, k_f, workers, _advancer(progress, t_gain))
+        rep.gains = gain_sweep(presets, overrides, lam_f, k_f, workers, P.advancer(progress, t_gain))
         progress.start_task(t_alpha)
-        rep.orders = alpha_sweep(CASES[-1][1], overrides, alphas, CONDITIONS, workers, _advancer(progress, t_alpha))
+        rep.orders = alpha_sweep(CASES[-1][1], overrides, alphas, CONDITIONS, workers, P.advancer(progress, t_alpha))
 
         progress.start_task(t_sens)
         from cdprlab.sensing_comparison import compare  # both cases on encoders and drives (docs/sensing.md)
@@ -182,9 +171,9 @@ def reproduce(
         progress.advance(t_sens)
 
         progress.start_task(t_fig)
-        rep.files["figures"] = _figures(rep, tmp / "figures", _advancer(progress, t_fig))
+        rep.files["figures"] = _figures(rep, tmp / "figures", P.advancer(progress, t_fig))
         progress.start_task(t_anim)
-        rep.files["animation"] = _animation(rep, tmp, quick, _advancer(progress, t_anim))
+        rep.files["animation"] = _animation(rep, tmp, quick, P.advancer(progress, t_anim))
         progress.start_task(t_rep)
         rep.files["tables"] = _tables(rep, tmp)
         (tmp / "report.html").write_text(render(rep, tmp, out))
@@ -197,10 +186,6 @@ def reproduce(
         for name in sorted((out / "figures").glob("*.png")):
             console.print(f"  figure: {name}")
     return out
-
-
-def _advancer(progress: Progress, task) -> Callable[[], None]:
-    return lambda: progress.advance(task)
 
 
 # ----------------------------------------------------------------- outputs
@@ -284,19 +269,12 @@ def _num(x: float) -> str:
 
 
 def _tables(rep: Reproduction, folder: Path) -> list[Path]:
-    rows = comparison_rows(rep)
-    csv_path = folder / "comparison.csv"
-    with open(csv_path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    csv_path = P.write_csv(comparison_rows(rep), folder / "comparison.csv")
     header, disp = _display_rows(rep)
-    md = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    md += ["| " + " | ".join(r) + " |" for r in disp]
     md_path = folder / "comparison.md"
     md_path.write_text(
         f"# Cases I and II with and without disturbance (cdprlab {cdprlab.__version__}, {rep.date})\n\n"
-        + "\n".join(md)
+        + P.markdown_table(header, disp)
         + "\n\nSI units scaled as in the header; raw values in comparison.csv.\n"
     )
     sweeps = folder / "sweeps"
@@ -355,48 +333,14 @@ def all_findings(rep: Reproduction) -> list[fnd.Finding]:
     return out
 
 
-def _value(v: Any) -> str:
-    if isinstance(v, float):
-        return f"{v:g}"
-    if isinstance(v, list):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    return str(v)
-
-
-def resolved_values(rep: Reproduction, key: str) -> str:
-    """The value of a dotted key in every main run, collapsed where the runs agree."""
-    seen: dict[str, list[str]] = {}
-    for run in rep.runs.values():
-        settings = flat_settings(run.result.experiment)
-        text = _value(settings[key]) if key in settings else "(not a key of this experiment)"
-        seen.setdefault(text, []).append(f"{run.case}, {run.condition}")
-    mark = " (set by --set)" if key in rep.overrides else ""
-    if len(seen) == 1:
-        return next(iter(seen)) + mark
-    return "; ".join(f"{v} ({', '.join(who)})" for v, who in seen.items()) + mark
-
-
-def _command(rep: Reproduction, out: Path) -> str:
-    parts = ["cdprlab", "reproduce", "paper", "--out", str(out)]
-    for k, v in rep.overrides.items():
-        parts += ["--set", f"{k}={json.dumps(v) if not isinstance(v, str) else v}"]
-    if rep.quick:
-        parts.append("--quick")
-    return shlex.join(parts)
-
-
 def render(rep: Reproduction, folder: Path, out: Path | None = None) -> str:
     """The report page; images are read from ``folder`` and embedded; ``out`` is the folder named in the command."""
     out = folder if out is None else out
     figs = folder / "figures"
     (k1, _p1, n1), (k2, _p2, n2) = CASES
     first = rep.run(k1, "disturbed").result.experiment
-    elapsed = time.perf_counter() - rep.started
-    meta = (
-        f"cdprlab {H.esc(cdprlab.__version__)} · generated {H.esc(rep.date)} · seed {first.simulation.seed} · "
-        f"{'quick mode · ' if rep.quick else ''}computed in {elapsed:.1f} s before this page was written · "
-        f"command <code>{H.esc(_command(rep, out))}</code>"
-    )
+    cmd = P.command("paper", out, rep.overrides, rep.quick)
+    meta = P.meta(rep.date, first.simulation.seed, rep.quick, rep.started, cmd)
     found = all_findings(rep)
     body = []
     body.append(
@@ -409,10 +353,8 @@ def render(rep: Reproduction, folder: Path, out: Path | None = None) -> str:
                 "with and without disturbance, plus sweeps of the gains and of the order. Every sentence below is "
                 "generated by comparing the computed numbers."
             ),
-            H.paragraph(
-                f"Overrides applied to every run: {', '.join(f'{k} = {_value(v)}' for k, v in rep.overrides.items())}."
-                if rep.overrides
-                else "No overrides: the presets paper-case1 and paper-case2 as shipped."
+            P.overrides_paragraph(
+                rep.overrides, "No overrides: the presets paper-case1 and paper-case2 as shipped.", P.value
             ),
             "<h3>What the numbers show</h3>",
             H.findings_list([f for f in found if f.kind != "not-better"]),
@@ -458,7 +400,7 @@ def render(rep: Reproduction, folder: Path, out: Path | None = None) -> str:
                         r.result.counters["slack_samples"],
                         r.result.counters["infeasible_steps"],
                         r.result.counters["saturated_steps"],
-                        _event_kinds(r.result.events),
+                        P.event_kinds(r.result.events),
                     ]
                     for r in rep.runs.values()
                 ],
@@ -496,30 +438,17 @@ def render(rep: Reproduction, folder: Path, out: Path | None = None) -> str:
     body.append(_settings_section(rep))
     body.append(_assumptions_section(rep))
     body.append(
-        H.section(
-            "Files and how to change something",
-            H.paragraph(
-                "runs/<name>/ holds each main run's time series, events, metrics and its resolved experiment.toml; "
-                "`cdprlab run runs/<name>/experiment.toml --out DIR` repeats it. comparison.csv/.md, sweeps/*.csv, "
-                "conditions.json and figures/ (PNG and PDF) are beside this page."
-            ),
-            H.paragraph(
-                "To change a setting for every run: cdprlab reproduce paper --set key=value (e.g. --set "
-                "controller.alpha=0.7 or --set uncertainty.mass_scale=1.5); for one run, edit a TOML file "
-                "and use cdprlab run."
-            ),
-            H.files_table(folder),
-            anchor="files",
+        P.files_section(
+            folder,
+            "runs/<name>/ holds each main run's time series, events, metrics and its resolved experiment.toml; "
+            "`cdprlab run runs/<name>/experiment.toml --out DIR` repeats it. comparison.csv/.md, sweeps/*.csv, "
+            "conditions.json and figures/ (PNG and PDF) are beside this page.",
+            "To change a setting for every run: cdprlab reproduce paper --set key=value (e.g. --set "
+            "controller.alpha=0.7 or --set uncertainty.mass_scale=1.5); for one run, edit a TOML file "
+            "and use cdprlab run.",
         )
     )
     return H.page("cdprlab: reproduction of the fractional-order SMC paper", meta, body)
-
-
-def _event_kinds(events: list[dict[str, Any]]) -> str:
-    counts: dict[str, int] = {}
-    for ev in events:
-        counts[ev["kind"]] = counts.get(ev["kind"], 0) + 1
-    return ", ".join(f"{k}: {v}" for k, v in counts.items()) or "none"
 
 
 def _conditions_table(rep: Reproduction) -> str:
@@ -605,9 +534,9 @@ def _settings_section(rep: Reproduction) -> str:
         ["inertia I_z", f"{robot.inertia:g} kg m²"],
         ["gear ratio N", f"{robot.gear_ratio:g}"],
         ["drum radius r", f"{robot.drum_radius:g} m"],
-        ["gravity", f"{_value(list(robot.gravity))} m/s²"],
-        ["anchors a_i", _value([list(a) for a in robot.anchors]) + " m"],
-        ["attachments b_i", _value([list(b) for b in robot.attachments]) + " m (platform frame)"],
+        ["gravity", f"{P.value(list(robot.gravity))} m/s²"],
+        ["anchors a_i", P.value([list(a) for a in robot.anchors]) + " m"],
+        ["attachments b_i", P.value([list(b) for b in robot.attachments]) + " m (platform frame)"],
         ["tension bounds", f"[{robot.tension_min:g}, {robot.tension_max:g}] N"],
         ["actuator inertia I_m (drum side)", f"{robot.actuator_inertia:g} kg m²"],
         ["actuator damping D (drum side)", f"{robot.actuator_damping:g} N m s/rad"],
@@ -616,7 +545,7 @@ def _settings_section(rep: Reproduction) -> str:
     settings = {r.key: flat_settings(r.result.experiment) for r in rep.runs.values()}
     keys = [k for k in settings[f"{k1}-disturbed"] if not k.startswith("robot.")]
     runs = list(rep.runs.values())
-    rows = [[k] + [_value(settings[r.key].get(k, "")) for r in runs] for k in keys]
+    rows = [[k] + [P.value(settings[r.key].get(k, "")) for r in runs] for k in keys]
     return H.section(
         "Robot and experiment settings",
         H.paragraph(
@@ -632,19 +561,13 @@ def _settings_section(rep: Reproduction) -> str:
 
 
 def _assumptions_section(rep: Reproduction) -> str:
-    rows = []
-    for item in assumptions_register.load():
-        keys = item.get("keys", [])
-        resolved = "; ".join(f"{k} = {resolved_values(rep, k)}" for k in keys) or "(no key)"
-        rows.append([item["item"], item["value"], item["source"], item["reason"], resolved])
-    return H.section(
+    return P.assumptions_section(
+        rep,
+        assumptions_register.load(),
         "Assumptions: what the paper does not fix",
-        H.paragraph(
-            "From the project's assumptions register (cdprlab.assumptions, docs/assumptions.md). The last column is "
-            "read from the resolved experiments of this run, so an override shows here."
-        ),
-        H.table(["item", "value", "source", "reason", "resolved in this run"], rows),
-        anchor="assumptions",
+        "From the project's assumptions register (cdprlab.assumptions, docs/assumptions.md). The last column is "
+        "read from the resolved experiments of this run, so an override shows here.",
+        "resolved in this run",
     )
 
 

@@ -9,7 +9,6 @@ functions with its own rows.
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -125,11 +124,9 @@ def table_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[list[str
 
 def write_csv(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     """The rows in SI units as CSV."""
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    return path
+    from cdprlab.report.page import write_csv as write
+
+    return write(rows, path)
 
 
 def section(rows: Sequence[dict[str, Any]], note: str, anchor: str = "sensing") -> str:
