@@ -240,6 +240,24 @@ def reproduce_spatial(
     console.print(f"report: [bold]{report}[/bold]  (total {time.perf_counter() - start:.1f} s)")
 
 
+@reproduce_app.command("cables")
+def reproduce_cables(
+    out: Annotated[str, typer.Option("--out", help="output folder")] = "results/cables",
+    set_: SetOption = None,
+    quick: Annotated[bool, typer.Option(help="3 Monte Carlo samples, PNG figures only (for tests)")] = False,
+    force: ForceOpt = False,
+) -> None:
+    """Cables that stretch and sag: ideal against elastic, hefty and catenary cables, FO-SMC vs SMC, E Monte Carlo."""
+    from cdprlab.io import output_folder
+    from cdprlab.report.cables import reproduce_cables as run_report
+
+    start = time.perf_counter()
+    with output_folder(out, "reproduce cables", force=force):
+        folder = run_report(Path(out), parse_sets(set_), quick=quick, console=console)
+    report = escape(str(folder / "report.html"))
+    console.print(f"report: [bold]{report}[/bold]  (total {time.perf_counter() - start:.1f} s)")
+
+
 @app.command()
 def home(
     robot: Annotated[str, typer.Argument(help="robot preset or robot file")],
