@@ -1,0 +1,280 @@
+"""`cdprlab reproduce cables`: one quick report (0.3 s runs, 2 Monte Carlo samples) checked against numbers
+read back from its own run folders and the study's metrics table, the study engine's own plan, words that
+flip with the numbers, and headless Chromium (every figure decodes, no console error)."""
+
+from __future__ import annotations
+
+import csv
+import html
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cdprlab import cable_comparison as CC
+from cdprlab import cli
+from cdprlab.report import findings as fnd
+
+OVERRIDES = {"simulation.duration": 0.3}
+SAMPLES = 2
+FIGURES = ("tracking_error", "tensions_elastic", "tensions_hefty", "tensions_catenary", "montecarlo")
+
+
+@pytest.fixture(scope="session")
+def cables_report(tmp_path_factory) -> Path:
+    from cdprlab.report.cables import reproduce_cables
+
+    out = tmp_path_factory.mktemp("cables") / "cables"
+    assert reproduce_cables(out, dict(OVERRIDES), quick=True, samples=SAMPLES) == out
+    return out
+
+
+def _metrics(folder: Path) -> dict[str, float]:
+    with open(folder / "metrics.csv") as fh:
+        return {row["metric"]: float(row["value"]) for row in csv.DictReader(fh)}
+
+
+def _timeseries(folder: Path) -> dict[str, np.ndarray]:
+    with open(folder / "timeseries.csv") as fh:
+        rows = list(csv.reader(fh))
+    head, data = rows[0], np.array(rows[1:], float)
+    return {name: data[:, j] for j, name in enumerate(head)}
+
+
+def _n(x: float) -> str:  # the page's 4 significant digits, written again here
+    text = f"{x:#.4g}"
+    return text[:-1] if text.endswith(".") else text
+
+
+def test_the_folder_holds_every_product(cables_report):
+    out = cables_report
+    for name in ("report.html", "comparison.csv", "comparison.md", "findings.json", "montecarlo/study.toml"):
+        assert (out / name).is_file(), name
+    assert (out / "montecarlo" / "study" / "report" / "metrics.parquet").is_file()
+    for variant in CC.VARIANTS:
+        for ctrl in ("fosmc", "smc"):
+            for name in ("timeseries.csv", "experiment.toml", "metrics.csv", "events.csv"):
+                assert (out / "runs" / f"{variant}-{ctrl}" / name).is_file(), (variant, ctrl, name)
+    assert {p.stem for p in (out / "figures").glob("*.png")} == set(FIGURES)
+    assert not list(out.parent.glob(".cables.tmp-*"))  # the atomic build folder is gone
+    page = (out / "report.html").read_text()
+    assert page.count('<img src="data:image/png;base64,') == len(FIGURES)
+    # no sag-compensation presets on this branch: no such section
+    assert 'id="compensation"' not in page
+
+
+def test_the_runs_are_the_presets_with_ideal_and_real_cables(cables_report):
+    from cdprlab.experiment import load_experiment
+
+    cables = {}
+    for variant in CC.VARIANTS:
+        for ctrl, alpha in (("fosmc", 0.8), ("smc", 1.0)):
+            exp = load_experiment(cables_report / "runs" / f"{variant}-{ctrl}" / "experiment.toml")
+            assert exp.controller.alpha == alpha and exp.simulation.duration == OVERRIDES["simulation.duration"]
+            cables[variant] = "ideal" if exp.cables is None else exp.cables.model
+    assert cables == {
+        "ipanema3-helix": "ideal",
+        "ipanema3-elastic": "elastic",
+        "cogiro-pick": "ideal",
+        "cogiro-hefty": "hefty",
+        "cogiro-sag": "catenary",
+    }
+
+
+def test_the_comparison_numbers_come_from_the_saved_runs(cables_report):
+    """comparison.csv against the runs' own metrics.csv and against the time series (max |tau - tau_ideal|)."""
+    with open(cables_report / "comparison.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4 * len(CC.CASES)
+    for row in rows:
+        m = _metrics(cables_report / "runs" / row["run"])
+        for key in ("rmse", "max_error", "chattering"):
+            assert float(row[key]) == pytest.approx(m[key], rel=1e-12), (row["run"], key)
+    case = next(c for c in CC.CASES if c.key == "catenary")
+    for ctrl in ("fosmc", "smc"):
+        real = _timeseries(cables_report / "runs" / f"{case.real}-{ctrl}")
+        ideal = _timeseries(cables_report / "runs" / f"{case.ideal}-{ctrl}")
+        cols = [k for k in real if re.fullmatch(r"tension_?\d+|tau_?\d+", k)]
+        assert len(cols) == 8, list(real)
+        d = max(np.abs(real[k] - ideal[k]).max() for k in cols)
+        row = next(r for r in rows if r["run"] == f"{case.real}-{ctrl}" and r["case"] == case.label)
+        assert float(row["d_tension"]) == pytest.approx(d, rel=1e-6)
+        assert float(row["tension_min"]) == pytest.approx(min(real[k].min() for k in cols), rel=1e-8)  # 10 digits
+
+
+def test_the_words_follow_the_numbers_of_the_runs(cables_report):
+    """The alpha verdict of each case: its category recomputed from the saved metrics, its values in the text."""
+    found = json.loads((cables_report / "findings.json").read_text())
+    page = html.unescape((cables_report / "report.html").read_text())
+    verdicts = [f for f in found if f["section"] == "alpha"]
+    assert len(verdicts) == len(CC.CASES)
+    for case, item in zip(CC.CASES, verdicts, strict=True):
+        fo = _metrics(cables_report / "runs" / f"{case.real}-fosmc")
+        smc = _metrics(cables_report / "runs" / f"{case.real}-smc")
+        rel = (fo["rmse"] - smc["rmse"]) / smc["rmse"]
+        expect = "same" if abs(rel) < 0.01 else "better" if rel < 0 else "worse"
+        assert item["category"] == expect, item
+        assert f"{_n(fo['rmse'] * 1e3)} against {_n(smc['rmse'] * 1e3)} mm" in item["text"]
+        assert item["text"] in page
+    effects = [f for f in found if f["section"] == "effect"]
+    assert len(effects) == 2 * len(CC.CASES)
+    for item in effects:
+        assert item["text"] in page
+
+
+def test_the_montecarlo_is_the_study_and_its_words_are_its_numbers(cables_report):
+    import pyarrow.parquet as pq
+
+    from cdprlab.cables import COGIRO_STEEL, CableData
+    from cdprlab.studies import load_study
+
+    # the study as run parses back to the same plan, and its E lies in the published range
+    study = load_study(cables_report / "montecarlo" / "study.toml")
+    assert study.samples == SAMPLES and len(study.plan()) == 2 * SAMPLES
+    rows = pq.read_table(cables_report / "montecarlo" / "study" / "report" / "metrics.parquet").to_pylist()
+    E = np.array([r["cables.E"] for r in rows])
+    assert np.all((E >= 17e9) & (E <= 120e9))
+    # paired: both controllers ran the same E of each sample
+    by_sample: dict = {}
+    for r in rows:
+        by_sample.setdefault(r["sample"], set()).add(r["cables.E"])
+    assert all(len(v) == 1 for v in by_sample.values())
+    # the study's area with E = 120 GPa is the cogiro-steel preset's EA
+    area = study.set["cables.area"]
+    assert CableData.from_mapping({"E": 120e9, "area": area}).EA == pytest.approx(COGIRO_STEEL.EA, rel=1e-15)
+    found = [
+        f["text"] for f in json.loads((cables_report / "findings.json").read_text()) if f["section"] == "montecarlo"
+    ]
+    assert f"between {_n(E.min() / 1e9)} and {_n(E.max() / 1e9)} GPa" in found[0]
+    fo = [r for r in rows if r["controller"].startswith("FO-SMC")]
+    smc = {r["sample"]: r for r in rows if r["controller"].startswith("SMC")}
+    wins = sum(r["rmse"] < smc[r["sample"]]["rmse"] for r in fo)
+    assert any(f"lower RMS position error in {wins} of {SAMPLES} paired samples" in t for t in found), found
+    lo = min(r["rmse"] for r in fo) * 1e3
+    assert any(f"RMS position error spans {_n(lo)}-" in t for t in found), found
+
+
+def test_effect_words_flip_with_the_numbers():
+    from cdprlab.report.cables import effect_finding
+
+    ideal = {"rmse": 1.0e-3, "max_error": 2.0e-3, "chattering": 10.0, "tension_min": 50.0, "tension_max": 300.0}
+    real = {**ideal, "rmse": 1.5e-3, "chattering": 40.0, "slack_intervals": 0}
+    diff = {"d_tension": 12.0, "rms_d_tension": 3.0, "d_position": 1e-4}
+    text = effect_finding("Case", "sag", "FO-SMC", ideal, real, diff).text
+    assert "sag raises the RMS position error, 1.000 → 1.500 mm (+50.00 %)" in text
+    assert "leaves about the same (within ±1 %) the largest" in text and "(× 4)" in text
+    assert "up to 12.00 N (RMS 3.000 N)" in text and "no cable goes slack" in text
+    f = effect_finding("Case", "sag", "FO-SMC", ideal, {**real, "rmse": 0.5e-3, "slack_intervals": 3}, diff)
+    assert "sag lowers the RMS position error, 1.000 → 0.5000 mm (-50.00 %)" in f.text
+    assert "3 cable-slack intervals" in f.text and f.kind == "warning"
+
+
+def test_alpha_words_flip_with_the_numbers():
+    from cdprlab.report.cables import alpha_verdict
+
+    ideal = {"rmse": 1.0e-3}
+    fo, smc = {"rmse": 1.1e-3}, {"rmse": 1.3e-3}
+    cat, f = alpha_verdict("Case", "FO-SMC (α = 0.8)", "SMC (α = 1)", fo, smc, ideal, ideal)
+    assert cat == "better" and f.kind == "better"
+    assert "α = 0.8 helps: FO-SMC (α = 0.8) has the lower RMS position error, 1.100 against 1.300 mm" in f.text
+    assert "(0.2000 mm, 15.38 %)" in f.text and "by 0.1000 mm, less than SMC (α = 1)'s 0.3000 mm" in f.text
+    cat, f = alpha_verdict("Case", "FO-SMC (α = 0.8)", "SMC (α = 1)", smc, fo, ideal, ideal)  # swapped
+    assert cat == "worse" and "α = 0.8 does not help" in f.text and "more than" in f.text
+    same = {"rmse": 1.305e-3}
+    cat, f = alpha_verdict("Case", "FO-SMC (α = 0.8)", "SMC (α = 1)", {"rmse": 1.3e-3}, same, ideal, {"rmse": 1.004e-3})
+    assert cat == "same" and "makes no difference beyond ±1 %" in f.text and "about as much as" in f.text
+
+
+def test_montecarlo_words_flip_with_the_numbers():
+    from cdprlab.report.cables import montecarlo_findings
+
+    def rows(fo_rmse):
+        out = []
+        for s, (E, a, b) in enumerate(zip((20e9, 60e9, 110e9), (1e-3, 2e-3, 3e-3), fo_rmse, strict=True)):
+            for name, v in (("SMC", a), ("FO", b)):
+                out.append({"sample": s, "controller": name, "status": "completed", "E": E, "rmse": v,
+                            "chattering": 1.0, "cost": 0.0})  # fmt: skip
+        return out
+
+    lower = [f.text for f in montecarlo_findings(rows((0.5e-3, 1.5e-3, 2.5e-3)), "SMC", "FO")]
+    assert any("FO has the lower RMS position error in 3 of 3 paired samples" in t for t in lower)
+    assert any("FO's RMS position error spans 0.5000-2.500 mm (median 1.500) and rises with E" in t for t in lower)
+    higher = [f.text for f in montecarlo_findings(rows((4.0e-3, 3.5e-3, 3.2e-3)), "SMC", "FO")]
+    assert any("FO has the lower RMS position error in 0 of 3 paired samples" in t for t in higher)
+    assert any("FO's RMS position error spans 3.200-4.000 mm (median 3.500) and falls with E" in t for t in higher)
+
+
+def test_the_compensation_hook_adds_a_section(monkeypatch):
+    """One more COMPENSATION entry whose presets exist is a comparison of the report; a missing preset is not."""
+    from cdprlab.report import cables as R
+
+    entries = (
+        CC.Compensation("x", "CoGiRo", "cogiro-sag", "cogiro-pick"),
+        CC.Compensation("y", "CoGiRo", "cogiro-sag", "no-such-preset"),
+    )
+    monkeypatch.setattr(CC, "COMPENSATION", entries)
+    assert [c.key for c in R.installed_compensation()] == ["x"]
+    rep = R.CableReport(overrides={}, quick=True, compensation=R.installed_compensation())
+    variants = [v for v, _o in R._variants(rep)]
+    assert variants == list(CC.VARIANTS)  # both presets are runs already: no run twice
+
+
+def test_tension_spectrum_finds_a_sine():
+    from cdprlab.report.cables_figures import tension_spectrum
+
+    t = np.arange(0.0, 2.0, 1e-3)
+    x = np.column_stack([100 + 5 * t + 3.0 * np.sin(2 * np.pi * 40.0 * t), 200 + 0.5 * np.sin(2 * np.pi * 90.0 * t)])
+    f, a = tension_spectrum(t, x)
+    k = int(np.argmax(a))
+    assert f[k] == pytest.approx(40.0) and a[k] == pytest.approx(3.0, rel=0.02)  # the trend is removed
+    assert a[np.argmin(np.abs(f - 90.0))] == pytest.approx(0.5, rel=0.02)
+
+
+def _cli(args, capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["cdprlab", *args])
+    try:
+        cli.main()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_bad_overrides_are_one_line_and_leave_no_folder(tmp_path, capsys, monkeypatch):
+    code, out, _err = _cli(["reproduce", "--help"], capsys, monkeypatch)
+    assert code == 0 and "cables" in out
+    bad = tmp_path / "bad"
+    for setting, key in (("controller.type=pid", "controller.type"), ("controller.alpha=1.0", "controller.alpha"),
+                         ("cables.damping=-1", "cables.damping")):  # fmt: skip
+        code, _out, err = _cli(["reproduce", "cables", "--out", str(bad), "--set", setting], capsys, monkeypatch)
+        assert code == 2 and err.count("\n") == 1 and key in err and "Traceback" not in err, err
+        assert not bad.exists()
+
+
+@pytest.mark.browser
+def test_the_report_loads_in_chromium(cables_report, tmp_path):
+    import base64
+    import io
+
+    from PIL import Image
+    from test_browser import CHROMIUM, _chromium, _Collect
+
+    if CHROMIUM is None:
+        pytest.skip("no chromium binary installed")
+    proc = _chromium(["--dump-dom", (cables_report / "report.html").resolve().as_uri()], tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    console = [line for line in proc.stderr.splitlines() if "CONSOLE" in line]
+    assert not console, console
+    dom = _Collect()
+    dom.feed(proc.stdout)
+    assert dom.tables >= 6 and len(dom.images) == len(FIGURES)
+    for src in dom.images:
+        head, _, data = src.partition(",")
+        assert head == "data:image/png;base64"
+        with Image.open(io.BytesIO(base64.b64decode(data))) as im:
+            assert im.size[0] > 200 and im.size[1] > 200
+    assert fnd.TIE == 0.01  # the 1 % band the words above use
