@@ -20,7 +20,7 @@ from cdprlab.report import findings as fnd
 
 OVERRIDES = {"simulation.duration": 0.3}
 SAMPLES = 2
-FIGURES = ("tracking_error", "tensions_elastic", "tensions_hefty", "tensions_catenary", "montecarlo")
+FIGURES = ("tracking_error", "tensions_elastic", "tensions_hefty", "tensions_catenary", "sag", "montecarlo")
 
 
 @pytest.fixture(scope="session")
@@ -119,7 +119,7 @@ def test_the_words_follow_the_numbers_of_the_runs(cables_report):
         assert item["category"] == expect, item
         assert f"{_n(fo['rmse'] * 1e3)} against {_n(smc['rmse'] * 1e3)} mm" in item["text"]
         assert item["text"] in page
-    effects = [f for f in found if f["section"] == "effect"]
+    effects = [f for f in found if f["section"] == "effect" and "sag by up to" not in f["text"]]
     assert len(effects) == 2 * len(CC.CASES)
     for item in effects:
         assert item["text"] in page
@@ -220,6 +220,45 @@ def test_the_compensation_hook_adds_a_section(monkeypatch):
     rep = R.CableReport(overrides={}, quick=True, compensation=R.installed_compensation())
     variants = [v for v, _o in R._variants(rep)]
     assert variants == list(CC.VARIANTS)  # both presets are runs already: no run twice
+
+
+def test_the_sag_seen_from_the_anchor_is_the_sag_of_the_cable():
+    """cable_sags solves each cable from its anchor end with the anchor-end tension: the same cable as the
+    forward solution (catenary_forces from the platform end with a known L0) and the same sag."""
+    from types import SimpleNamespace
+
+    from cdprlab.cables import catenary_forces, catenary_sag, catenary_tensions
+    from cdprlab.experiment import load_experiment
+    from cdprlab.report.cables_figures import cable_sags
+
+    exp = load_experiment("cogiro-sag")
+    robot, cab = exp.robot, exp.cables
+    w = cab.mass_per_length * 9.81
+    X = np.array([0.3, -0.2, 1.8, 1.0, 0.0, 0.0, 0.0])
+    B = robot.platform_points(X)
+    a = np.asarray(robot.anchors, float)
+    x = np.linalg.norm((a - B)[:, :2], axis=1)
+    z = (a - B)[:, 2]
+    L0 = np.hypot(x, z) * (1.0 - 3e-4)  # stretched by 300 N-ish on EA ~ 1e6 N
+    H, V = catenary_forces(x, z, L0, cab.EA, w)[:2]
+    _ta, tb = catenary_tensions(H, V, L0, w)
+    expect = catenary_sag(H, V, L0, cab.EA, w, normal=True)
+    run = SimpleNamespace(experiment=exp, t=np.zeros(1), X=X[None, :], tension=np.asarray(tb)[None, :])
+    _t, sag = cable_sags(run, samples=1)
+    np.testing.assert_allclose(sag[0], expect, rtol=1e-8)
+    assert np.all(expect > 1e-4)  # centimetre-scale sag at a few hundred newtons
+
+
+def test_the_sag_words_are_the_sag_table(cables_report):
+    with open(cables_report / "sag.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    found = [
+        f["text"] for f in json.loads((cables_report / "findings.json").read_text()) if "sag by up to" in f["text"]
+    ]
+    assert len(found) == 2
+    for ctrl, text in zip(("fosmc", "smc"), found, strict=True):
+        vals = [float(v) for r in rows if r["run"] == f"cogiro-sag-{ctrl}" for k, v in r.items() if k.startswith("sag")]
+        assert f"sag by up to {_n(max(vals) * 1e3)} mm" in text
 
 
 def test_tension_spectrum_finds_a_sine():

@@ -123,6 +123,7 @@ class CableReport:
     study: Any = None  # the Monte Carlo study as run (cdprlab.studies.Study)
     mc_rows: list[dict[str, Any]] = field(default_factory=list)
     mc_text: str = ""  # the study file as run
+    sags: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)  # run key -> (t, sag (k, m))
     files: dict[str, list[Path]] = field(default_factory=dict)
     started: float = 0.0
     date: str = ""
@@ -253,6 +254,7 @@ def reproduce_cables(
         run_study(rep.study, mc / "study", progress=lambda done, total: progress.update(t_mc, completed=done))
         rep.mc_rows = read_mc_rows(mc / "study" / "report" / "metrics.parquet")
         progress.start_task(t_rep)
+        rep.sags = sags(rep)
         rep.files["figures"] = _figures(rep, tmp / "figures")
         rep.files["tables"] = _tables(rep, tmp)
         (tmp / "report.html").write_text(render(rep, tmp, out))
@@ -286,6 +288,13 @@ def case_runs(rep: CableReport, case: CC.CableCase) -> dict[str, CableRun]:
     }
 
 
+def sags(rep: CableReport) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The cable sag along every catenary run (cdprlab.report.cables_figures.cable_sags), by run key."""
+    from cdprlab.report.cables_figures import cable_sags
+
+    return {k: cable_sags(r.result) for k, r in rep.runs.items() if r.cables == "catenary" and r.result.completed}
+
+
 def _figures(rep: CableReport, folder: Path) -> list[Path]:
     from cdprlab.report import cables_figures as CF
     from cdprlab.report import spatial_figures as SF
@@ -306,6 +315,10 @@ def _figures(rep: CableReport, folder: Path) -> list[Path]:
         omega = runs["fosmc-real"].result.info.get("cable_omega")
         fig = CF.plot_tension_figure(real, omega, f"{case.label}: cable tensions and their spectrum")
         files += save_figure(fig, folder / f"tensions_{case.key}", formats, dpi)
+    if rep.sags:
+        runs = {rep.runs[k].name: rep.runs[k].result for k in rep.sags}
+        fig = CF.plot_sags(runs, "catenary cables: sag along the path", rep.sags)
+        files += save_figure(fig, folder / "sag", formats, dpi)
     smc, fo = mc_controllers(rep.study)
     fig = CF.plot_montecarlo(rep.mc_rows, (smc, fo), f"{STUDY}: {rep.study.samples} samples of E, paired")
     files += save_figure(fig, folder / "montecarlo", formats, dpi)
@@ -358,10 +371,17 @@ def _tables(rep: CableReport, folder: Path) -> list[Path]:
         + P.markdown_table(header, cells)
         + "\n\nSI values in comparison.csv.\n"
     )
+    if rep.sags:
+        sag_rows = [
+            {"run": k, "t": float(t[i]), **{f"sag{j + 1}": float(v) for j, v in enumerate(sag[i])}}
+            for k, (t, sag) in rep.sags.items()
+            for i in range(t.size)
+        ]
+        rows_path = P.write_csv(sag_rows, folder / "sag.csv")
     found = [{"section": s, "category": c, "text": f.text} for s, c, f in all_findings(rep)]
     found_path = folder / "findings.json"
     found_path.write_text(json.dumps(found, indent=2, ensure_ascii=False) + "\n")
-    return [csv_path, md_path, found_path]
+    return [csv_path, md_path, found_path] + ([rows_path] if rep.sags else [])
 
 
 # ----------------------------------------------------------------- the words, from the numbers
@@ -455,6 +475,10 @@ def case_findings(rep: CableReport) -> list[tuple[str, str, fnd.Finding]]:
             out.append(
                 ("effect", "n/a", effect_finding(case.label, case.effect, real.name, ideal.metrics, real.metrics, diff))
             )
+        for ckey, _n, _c in CC.CONTROLLERS:
+            real = runs[f"{ckey}-real"]
+            if real.key in rep.sags:
+                out.append(("effect", "n/a", sag_finding(case.label, real.name, *rep.sags[real.key])))
         fo, smc = runs["fosmc-real"], runs["smc-real"]
         cat, f = alpha_verdict(
             case.label,
@@ -472,6 +496,17 @@ def case_findings(rep: CableReport) -> list[tuple[str, str, fnd.Finding]]:
             )
             out.append(("metric", cat, f))
     return out
+
+
+def sag_finding(case: str, name: str, t: np.ndarray, sag: np.ndarray) -> fnd.Finding:
+    """The largest sag of a run's cables along the path (normal to the chord), when and on which cable."""
+    i, j = np.unravel_index(int(np.argmax(sag)), sag.shape)
+    n = P.number
+    return fnd.Finding(
+        f"{case}, {name}: the cables sag by up to {n(sag[i, j] * 1e3)} mm normal to their chords (cable {j + 1} at "
+        f"t = {t[i]:.3g} s; {n(float(sag.min()) * 1e3)} mm the least, {n(float(sag.mean()) * 1e3)} mm the mean over "
+        "cables and samples)."
+    )
 
 
 def montecarlo_findings(rows: list[dict[str, Any]], smc: str, fo: str) -> list[fnd.Finding]:
@@ -721,6 +756,14 @@ def render(rep: CableReport, folder: Path, out: Path | None = None) -> str:
                 f"{case.label}: the cable tensions of both controllers with t_min and t_max, and the amplitude "
                 "spectrum of the tensions about their linear trend (Hann window, largest over the cables) with "
                 "the natural frequencies as dotted lines.",
+            )
+        )
+    if rep.sags:
+        parts.append(
+            H.figure(
+                figs / "sag.png",
+                "The sag of the catenary cables along the path, normal to each chord (largest over the cables and "
+                "their mean), from the recorded pose and anchor-end tensions (sag.csv).",
             )
         )
     body.append(H.section("Tensions and the cable modes", *parts, anchor="tensions"))

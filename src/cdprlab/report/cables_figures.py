@@ -121,3 +121,66 @@ def plot_montecarlo(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str
     failed = len(rows) - len(done)
     fig.suptitle(title + (f" ({failed} runs not completed, not drawn)" if failed else ""), fontsize=11)
     return fig
+
+
+def cable_sags(result: Any, samples: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """The sag of each catenary cable along a run, normal to its chord, from the recorded pose and tensions.
+
+    The plant records the anchor-end tension T_b of each cable; seen from its anchor, the cable is the
+    catenary whose end tension there is T_b and which reaches the platform point, so
+    :func:`cdprlab.cables.catenary_unstrained_length` (anchor and platform point swapped) gives its L0 and
+    end force and :func:`cdprlab.cables.catenary_sag` its sag. The recorded tension includes the chord
+    dashpot's share c (L' - L0'), so the sag is that of the static cable at that tension.
+
+    Parameters
+    ----------
+    result : cdprlab.simulation.Result
+        A run whose true plant has ``[cables] model = "catenary"``.
+    samples : int
+        How many evenly spaced samples of the run to evaluate.
+
+    Returns
+    -------
+    t : ndarray, shape (k,)
+        Sample times, s.
+    sag : ndarray, shape (k, m)
+        Largest distance between each cable and its chord, m.
+    """
+    from cdprlab.cables import catenary_sag, catenary_unstrained_length
+
+    exp = result.experiment
+    cab = exp.cables
+    robot = exp.robot
+    g = np.asarray(robot.gravity, float)
+    up = -g / np.linalg.norm(g)
+    w = cab.mass_per_length * float(np.linalg.norm(g))
+    idx = np.unique(np.linspace(0, len(result.t) - 1, min(samples, len(result.t))).round().astype(int))
+    anchors = np.asarray(robot.anchors, float)
+    sag = np.empty((idx.size, anchors.shape[0]))
+    for row, i in enumerate(idx):
+        d = robot.platform_points(result.X[i]) - anchors  # from each anchor to its platform point
+        z = d @ up
+        x = np.linalg.norm(d - z[:, None] * up[None, :], axis=1)
+        L0, H, V = catenary_unstrained_length(x, z, result.tension[i], cab.EA, w)
+        sag[row] = catenary_sag(H, V, L0, cab.EA, w, normal=True)
+    return result.t[idx], sag
+
+
+def plot_sags(runs: Mapping[str, Any], title: str, computed: Mapping[str, Any] | None = None) -> Figure:
+    """The largest and the mean cable sag (mm) along each run (label -> Result with catenary cables);
+    ``computed`` (the same order) holds each run's :func:`cable_sags` if already computed."""
+    fig = plt.figure(figsize=(7.0, 3.6), layout="constrained")
+    ax = fig.subplots()
+    styles = ("-", "--", "-.", ":")
+    done = list(computed.values()) if computed is not None else [None] * len(runs)
+    for k, ((label, result), pre) in enumerate(zip(runs.items(), done, strict=True)):
+        t, sag = pre if pre is not None else cable_sags(result)
+        line = ax.plot(t, sag.max(axis=1) * 1e3, ls=styles[k % 4], lw=1.0, label=f"{label}: largest")[0]
+        ax.plot(t, sag.mean(axis=1) * 1e3, ls=styles[k % 4], lw=0.7, color=line.get_color(), alpha=0.6,
+                label=f"{label}: mean of the cables")  # fmt: skip
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("sag normal to the chord (mm)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
