@@ -155,6 +155,7 @@ def test_the_montecarlo_is_the_study_and_its_words_are_its_numbers(cables_report
     assert any(f"lower RMS position error in {wins} of {SAMPLES} paired samples" in t for t in found), found
     lo = min(r["rmse"] for r in fo) * 1e3
     assert any(f"RMS position error spans {_n(lo)}-" in t for t in found), found
+    assert any(t.count("(median ") == 2 for t in found)  # both controllers' spread
 
 
 def test_effect_words_flip_with_the_numbers():
@@ -181,6 +182,10 @@ def test_alpha_words_flip_with_the_numbers():
     assert cat == "better" and f.kind == "better"
     assert "α = 0.8 helps: FO-SMC (α = 0.8) has the lower RMS position error, 1.100 against 1.300 mm" in f.text
     assert "(0.2000 mm, 15.38 %)" in f.text and "by 0.1000 mm, less than SMC (α = 1)'s 0.3000 mm" in f.text
+    cat, f = alpha_verdict(
+        "Case", "FO-SMC (α = 0.8)", "SMC (α = 1)", {**fo, "chattering": 30.0}, {**smc, "chattering": 20.0}, ideal, ideal
+    )
+    assert "Its chattering index is higher than SMC (α = 1)'s: 30.00 against 20.00 N m (+50.00 %)." in f.text
     cat, f = alpha_verdict("Case", "FO-SMC (α = 0.8)", "SMC (α = 1)", smc, fo, ideal, ideal)  # swapped
     assert cat == "worse" and "α = 0.8 does not help" in f.text and "more than" in f.text
     same = {"rmse": 1.305e-3}
@@ -201,10 +206,18 @@ def test_montecarlo_words_flip_with_the_numbers():
 
     lower = [f.text for f in montecarlo_findings(rows((0.5e-3, 1.5e-3, 2.5e-3)), "SMC", "FO")]
     assert any("FO has the lower RMS position error in 3 of 3 paired samples" in t for t in lower)
-    assert any("FO's RMS position error spans 0.5000-2.500 mm (median 1.500) and rises with E" in t for t in lower)
+    assert any(
+        "FO's RMS position error spans 0.5000-2.500 mm (median 1.500, a width of 133.33 % of the median) "
+        "and rises with E" in t
+        for t in lower
+    )
     higher = [f.text for f in montecarlo_findings(rows((4.0e-3, 3.5e-3, 3.2e-3)), "SMC", "FO")]
     assert any("FO has the lower RMS position error in 0 of 3 paired samples" in t for t in higher)
-    assert any("FO's RMS position error spans 3.200-4.000 mm (median 3.500) and falls with E" in t for t in higher)
+    assert any(
+        "FO's RMS position error spans 3.200-4.000 mm (median 3.500, a width of 22.86 % of the median) and falls with E"
+        in t
+        for t in higher
+    )
 
 
 def test_the_compensation_hook_adds_a_section(monkeypatch):

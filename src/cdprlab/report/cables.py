@@ -457,6 +457,13 @@ def alpha_verdict(
         f"{head}, {n(b * 1e3)} against {n(a * 1e3)} mm for {smc_name} ({margin}); the real cables change "
         f"{fo_name}'s RMS error by {n(lost_fo * 1e3)} mm, {compare} {smc_name}'s {n(lost_smc * 1e3)} mm."
     )
+    if "chattering" in fo_real and "chattering" in smc_real:  # the price paid for it, or not
+        c_fo, c_smc = fo_real["chattering"], smc_real["chattering"]
+        word = fnd.verdict(c_smc, c_fo)
+        text += (
+            f" Its chattering index is {word} than {smc_name}'s" if word != "about the same" else
+            f" Its chattering index is about the same as {smc_name}'s"
+        ) + f": {n(c_fo)} against {n(c_smc)} N m ({_change(c_smc, c_fo)})."  # fmt: skip
     kind = {"better": "better", "worse": "not-better"}.get(cat, "neutral")
     return cat, fnd.Finding(text, kind)
 
@@ -546,9 +553,11 @@ def montecarlo_findings(rows: list[dict[str, Any]], smc: str, fo: str) -> list[f
                 else "cannot be ranked against E"
             )
             rtext = f", Spearman ρ = {rho:+.2f}" if np.isfinite(rho) else ""
+            med = float(np.median(y))
+            width = f", a width of {P.percent(float(np.ptp(y)) / abs(med))} of the median" if med else ""
             parts.append(
                 f"{name}'s {label} spans {n(y.min() * scale)}-{n(y.max() * scale)} {unit} "
-                f"(median {n(float(np.median(y)) * scale)}) and {trend}{rtext}"
+                f"(median {n(med * scale)}{width}) and {trend}{rtext}"
             )
         if parts:
             out.append(fnd.Finding("; ".join(parts) + "."))
