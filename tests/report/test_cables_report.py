@@ -8,14 +8,12 @@ import csv
 import html
 import json
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cdprlab import cable_comparison as CC
-from cdprlab import cli
 from cdprlab.report import findings as fnd
 
 OVERRIDES = {"simulation.duration": 0.3}
@@ -285,18 +283,9 @@ def test_tension_spectrum_finds_a_sine():
     assert a[np.argmin(np.abs(f - 90.0))] == pytest.approx(0.5, rel=0.02)
 
 
-def _cli(args, capsys, monkeypatch):
-    monkeypatch.setattr(sys, "argv", ["cdprlab", *args])
-    try:
-        cli.main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
-
-
 def test_bad_overrides_are_one_line_and_leave_no_folder(tmp_path, capsys, monkeypatch):
+    from test_spatial_report import _cli
+
     code, out, _err = _cli(["reproduce", "--help"], capsys, monkeypatch)
     assert code == 0 and "cables" in out
     bad = tmp_path / "bad"

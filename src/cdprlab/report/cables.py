@@ -28,6 +28,7 @@ from cdprlab.io import atomic_folder
 from cdprlab.report import findings as fnd
 from cdprlab.report import html as H
 from cdprlab.report import page as P
+from cdprlab.report import spatial as S
 
 STUDY = "cogiro-steel-modulus"
 QUICK_SAMPLES = 3
@@ -39,29 +40,16 @@ LABELS = {
     "cogiro-hefty": "CoGiRo pick, hefty steel",
     "cogiro-sag": "CoGiRo pick, catenary steel",
 }
-# (metric, name in the text, scale, unit, lower is better): FO-SMC against SMC on the real cables
+# (metric, name in the text, scale, unit, lower is better): FO-SMC against SMC on the real cables, the
+# spatial report's rows (cdprlab.report.spatial.COMPARED) and two of the cables' own
+_SPATIAL = {row[0]: row for row in S.COMPARED}
 COMPARED: tuple[tuple[str, str, float, str, bool], ...] = (
-    ("rmse", "RMS position error", 1e3, "mm", True),
-    ("max_error", "largest position error", 1e3, "mm", True),
-    ("chattering", "chattering index (total variation of u)", 1.0, "N m", True),
-    ("tension_min", "lowest cable tension", 1.0, "N", False),
+    *(_SPATIAL[k] for k in ("rmse", "max_error", "chattering", "tension_min")),
     ("tension_max", "highest cable tension", 1.0, "N", True),
     ("slack_intervals", "number of cable-slack intervals", 1.0, "", True),
 )
-COUNTERS = (
-    ("slack_samples", "slack samples"),
-    ("infeasible_steps", "infeasible allocations"),
-    ("saturated_steps", "saturated steps"),
-    ("events", "events recorded"),
-)
-GENERIC_ASSUMPTIONS = (
-    "timing",
-    "cables",
-    "uncertainty bound of eq. (43)",
-    "Caputo derivatives online",
-    "metric settings",
-    "workspace check before a run",
-)
+COUNTERS = S.COUNTERS
+GENERIC_ASSUMPTIONS = S.GENERIC_ASSUMPTIONS
 CABLE_WORDS = ("cogiro", "ipanema", "cable", "catenary", "dyneema", "steel", "modulus")
 
 
@@ -471,8 +459,6 @@ def alpha_verdict(
 def case_findings(rep: CableReport) -> list[tuple[str, str, fnd.Finding]]:
     """(section, category, Finding) per case: the effect of the real cables per controller, the verdict on
     alpha, and FO-SMC against SMC per compared metric on the real cables."""
-    from cdprlab.report.spatial import compare_metric
-
     out = []
     for case in CC.CASES:
         runs = case_runs(rep, case)
@@ -498,7 +484,7 @@ def case_findings(rep: CableReport) -> list[tuple[str, str, fnd.Finding]]:
         )
         out.append(("alpha", cat, f))
         for metric, label, scale, unit, lower in COMPARED:
-            cat, f = compare_metric(
+            cat, f = S.compare_metric(
                 fo.metrics[metric], smc.metrics[metric], fo.name, smc.name, case.label, label, scale, unit, lower
             )
             out.append(("metric", cat, f))
@@ -579,14 +565,12 @@ def montecarlo_findings(rows: list[dict[str, Any]], smc: str, fo: str) -> list[f
 
 def compensation_findings(rep: CableReport) -> list[tuple[str, str, fnd.Finding]]:
     """Per installed sag-compensation entry and controller: the compensated controller against the rigid one."""
-    from cdprlab.report.spatial import compare_metric
-
     out = []
     for comp in rep.compensation:
         for ckey, _n, _c in CC.CONTROLLERS:
             rigid, comped = rep.run(comp.rigid, ckey), rep.run(comp.compensated, ckey)
             for metric, label, scale, unit, lower in COMPARED[:3]:
-                cat, f = compare_metric(
+                cat, f = S.compare_metric(
                     comped.metrics[metric],
                     rigid.metrics[metric],
                     f"{comp.compensated} ({rigid.name})",
