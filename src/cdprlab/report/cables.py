@@ -639,12 +639,16 @@ def _modes_table(rep: CableReport) -> str:
         omega = run.result.info.get("cable_omega")
         if omega:
             hz = np.asarray(omega, float) / (2 * np.pi)
+            live = hz[hz > 1e-6 * hz.max()]  # the zero modes: motions of platform and drums that strain no cable
             step = run.result.info.get("cable_rk4_max_step", float("nan"))
-            rows.append([run.label, run.cables, P.number(hz.min()), P.number(hz.max()), P.number(step * 1e3)])
+            rows.append(
+                [run.label, run.cables, hz.size - live.size, P.number(live.min()), P.number(live.max()),
+                 P.number(step * 1e3)]
+            )  # fmt: skip
     return H.table(
-        ["run", "cables", "lowest mode (Hz)", "highest mode (Hz)", "RK4 step limit (ms)"],
+        ["run", "cables", "zero modes", "lowest non-zero mode (Hz)", "highest mode (Hz)", "RK4 step limit (ms)"],
         rows,
-        numeric=[False, False, True, True, True],
+        numeric=[False, False, True, True, True, True],
     )
 
 

@@ -64,6 +64,7 @@ def plot_spectra(runs: Mapping[str, Any], omega: Sequence[float] | None, title: 
         top = max(top, float(f[-1]))
     if omega is not None and len(omega):
         hz = np.asarray(omega, float) / (2.0 * np.pi)
+        hz = hz[hz > 1e-6 * hz.max()]  # not the zero modes (no cable strained)
         for j, h in enumerate(hz):
             ax.axvline(h, color="0.4", lw=0.6, ls=":", label="cable-platform modes" if j == 0 else None)
         top = min(top, max(4.0 * float(hz.max()), 1.0))
