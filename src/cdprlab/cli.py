@@ -241,6 +241,19 @@ def _reproduce(kind: str, build, out: str, set_: list[str] | None, quick: bool, 
     console.print(f"report: [bold]{report}[/bold]  (total {time.perf_counter() - start:.1f} s)")
 
 
+@reproduce_app.command("cables")
+def reproduce_cables(
+    out: Annotated[str, typer.Option("--out", help="output folder")] = "results/cables",
+    set_: SetOption = None,
+    quick: Annotated[bool, typer.Option(help="3 Monte Carlo samples, PNG figures only (for tests)")] = False,
+    force: ForceOpt = False,
+) -> None:
+    """Cables that stretch and sag: ideal against elastic, hefty and catenary cables, FO-SMC vs SMC, E Monte Carlo."""
+    from cdprlab.report.cables import reproduce_cables
+
+    _reproduce("cables", reproduce_cables, out, set_, quick, force)
+
+
 @app.command()
 def home(
     robot: Annotated[str, typer.Argument(help="robot preset or robot file")],
