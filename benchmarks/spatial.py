@@ -56,11 +56,11 @@ def _repeat_rk4(n, y, u, w, h, geom, dyn, k1, k2, k3, k4, yt, J, rates):
 
 
 @njit(cache=True)
-def _repeat_r2(ATs, Ws, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, P0, P1, warm):
+def _repeat_r2(ATs, Ws, lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, P0, P1, warm, F):
     feasible = 0
     for k in range(ATs.shape[0]):
         warm[0] = 0.0  # independent random cases: the cold method every time
-        s, _ = allocate_r2(ATs[k], Ws[k], lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, P0, P1, warm)
+        s, _ = allocate_r2(ATs[k], Ws[k], lo, hi, tol, tau, H, V, beta, Q, Rm, zc, tau_p, P0, P1, warm, F)
         feasible += s == 0
     return feasible
 
@@ -131,9 +131,9 @@ def allocation_costs(quick: bool) -> list[Row]:
     w = AllocationWork(6, 8)
     qr = (w.tau, w.H, w.V, w.beta, w.N, w.Rm, w.zc, w.tau_p)
     repeats = 3 if quick else 7
-    t_r2 = _median_time(lambda: _repeat_r2(ATs, Ws, lo, hi, tol, *qr, w.P0, w.P1, w.warm), repeats)
+    t_r2 = _median_time(lambda: _repeat_r2(ATs, Ws, lo, hi, tol, *qr, w.P0, w.P1, w.warm, w.F), repeats)
     t_qp = _median_time(lambda: _repeat_qp(ATs, Ws, lo, hi, tol, *qr, *w.qp()), repeats)
-    feasible = int(_repeat_r2(ATs, Ws, lo, hi, tol, *qr, w.P0, w.P1, w.warm))
+    feasible = int(_repeat_r2(ATs, Ws, lo, hi, tol, *qr, w.P0, w.P1, w.warm, w.F))
     extra = {"cases": count, "feasible": feasible}
     return [
         row("allocation r = 2, feasible polygon (QR + polygon), IPAnema 3", t_r2 / count * 1e9, "ns/call", **extra),

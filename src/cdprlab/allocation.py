@@ -332,7 +332,109 @@ def _remember(N, tau_p, lo, hi, y0, y1, warm):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, P0, P1, warm):
+def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
+    """The KKT point of the two active bounds in ``warm`` = [2, k0, k1, .] found in tension space, without the QR
+    (r = 2 only). Returns True, with tau and tau_p filled, when it is the optimum.
+
+    With the active tensions fixed at their bounds b, the 6 free ones solve the square system
+    AT_f tau_f = w - AT_a b. One Gaussian elimination (partial pivoting) of [AT_f | w | AT_a] gives
+    x = AT_f^-1 w and M = AT_f^-1 AT_a (n, 2), so tau_f = x - M b. Z = [I; -M] (active rows first) spans
+    the null space of AT, so stationarity of 1/2 |tau|^2 projected on it gives the multipliers
+    mu_k = s_k (Z^T tau)_k (s_k = +1 for a lower bound, -1 for an upper one). Accepted only when both
+    are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
+    problem, so its unique optimum (:func:`_warm_point`'s test, in other coordinates). The least-norm
+    solution is tau_p = tau - Z (Z^T Z)^-1 Z^T tau (tau - tau_p is tau's null-space part).
+    F (n, n + 3) is scratch.
+    """
+    n, m = AT.shape
+    k0 = int(warm[1])
+    k1 = int(warm[2])
+    i0 = k0 // 2
+    i1 = k1 // 2
+    if i0 == i1 or m != n + 2:
+        return False
+    b0 = lo[i0] if k0 % 2 == 0 else hi[i0]
+    b1 = lo[i1] if k1 % 2 == 0 else hi[i1]
+    scale = 0.0
+    for a in range(n):
+        j = 0
+        for i in range(m):
+            if i != i0 and i != i1:
+                F[a, j] = AT[a, i]
+                scale = max(scale, abs(AT[a, i]))
+                j += 1
+        F[a, n] = w[a]
+        F[a, n + 1] = AT[a, i0]
+        F[a, n + 2] = AT[a, i1]
+    # forward elimination with partial pivoting on the augmented rows
+    for c in range(n):
+        p = c
+        best = abs(F[c, c])
+        for a in range(c + 1, n):
+            if abs(F[a, c]) > best:
+                best = abs(F[a, c])
+                p = a
+        if not best > 1e-12 * scale:  # AT_f (nearly) singular: leave it to the QR
+            return False
+        if p != c:
+            for col in range(c, n + 3):
+                F[c, col], F[p, col] = F[p, col], F[c, col]
+        inv = 1.0 / F[c, c]
+        for a in range(c + 1, n):
+            f = F[a, c] * inv
+            for col in range(c + 1, n + 3):
+                F[a, col] -= f * F[c, col]
+    # back substitution, the three right-hand sides together
+    for a in range(n - 1, -1, -1):
+        inv = 1.0 / F[a, a]
+        for col in range(n, n + 3):
+            t = F[a, col]
+            for c in range(a + 1, n):
+                t -= F[a, c] * F[c, col]
+            F[a, col] = t * inv
+    z0 = b0
+    z1 = b1
+    g00 = 1.0
+    g01 = 0.0
+    g11 = 1.0
+    j = 0
+    for i in range(m):
+        if i == i0 or i == i1:
+            continue
+        x, M0, M1 = F[j, n], F[j, n + 1], F[j, n + 2]
+        t = x - M0 * b0 - M1 * b1
+        if t < lo[i] or t > hi[i]:
+            return False
+        F[j, n] = t
+        z0 -= M0 * t
+        z1 -= M1 * t
+        g00 += M0 * M0
+        g01 += M0 * M1
+        g11 += M1 * M1
+        j += 1
+    mu0 = z0 if k0 % 2 == 0 else -z0
+    mu1 = z1 if k1 % 2 == 0 else -z1
+    if mu0 < 0.0 or mu1 < 0.0:
+        return False
+    det = g00 * g11 - g01 * g01  # >= 1: Z^T Z = I + M^T M
+    c0 = (g11 * z0 - g01 * z1) / det
+    c1 = (g00 * z1 - g01 * z0) / det
+    tau[i0] = b0
+    tau[i1] = b1
+    tau_p[i0] = b0 - c0
+    tau_p[i1] = b1 - c1
+    j = 0
+    for i in range(m):
+        if i != i0 and i != i1:
+            t = F[j, n]
+            tau[i] = t
+            tau_p[i] = t + F[j, n + 1] * c0 + F[j, n + 2] * c1
+            j += 1
+    return True
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, P0, P1, warm, F):
     """r = 2: feasible-polygon method, least 2-norm, warm-started. Returns (status, violation (N)).
 
     The polygon {y in R^2 : lo <= tau_p + N y <= hi} is built by clipping a square of half-width
@@ -342,12 +444,18 @@ def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, P0, P1, w
     (its nearest point is used, violation <= tol), empty is INFEASIBLE (tau = tau_p). P0, P1
     (2m + 5, 2) are scratch.
 
-    Warm start: ``warm`` (3,) = [count, k0, k1] holds the previous call's active set (constraint
-    k = 2i: tau_i >= lo_i, 2i + 1: tau_i <= hi_i; count 0 = none). When 0 is infeasible, its KKT
-    point (:func:`_warm_point`) is tried first and taken when it passes the optimality test (it is
-    then the unique optimum, the point the polygon would give up to rounding); otherwise the
-    polygon is built. A zero ``warm`` is a cold start.
+    Warm start: ``warm`` (4,) = [count, k0, k1, how] holds the previous call's active set (constraint
+    k = 2i: tau_i >= lo_i, 2i + 1: tau_i <= hi_i; count 0 = none). Two active bounds: their KKT point is
+    solved first in tension space, without the QR (:func:`_warm_vertex`; F (n, n + 3) scratch) and taken when
+    it passes the optimality test (it is then the unique optimum, the point the polygon would give up to
+    rounding; N is then not computed). Otherwise the QR runs and, when 0 is infeasible, the KKT point of a
+    one-bound set (:func:`_warm_point`) is tried before the polygon. ``how`` says which answered: 2 the
+    QR-free vertex, 1 the KKT point after the QR, 0 the cold method. A zero ``warm`` is a cold start.
     """
+    if warm[0] == 2.0 and _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
+        warm[3] = 2.0
+        return FEASIBLE, bound_violation(tau, lo, hi)
+    warm[3] = 0.0
     if wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p) == 0.0:
         warm[0] = 0.0
         return SINGULAR, np.inf
@@ -364,7 +472,9 @@ def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, P0, P1, w
         warm[0] = 0.0
     else:
         accepted, y0, y1 = _warm_point(N, tau_p, lo, hi, warm)
-        if not accepted:
+        if accepted:
+            warm[3] = 1.0
+        else:
             big = 0.0
             tp = 0.0
             for i in range(m):
@@ -434,7 +544,8 @@ class AllocationWork:
         self.tau_p = np.empty(m)
         self.P0 = np.empty((2 * m + 5, 2))
         self.P1 = np.empty((2 * m + 5, 2))
-        self.warm = np.zeros(3)  # r = 2: the last active set (allocate_r2)
+        self.warm = np.zeros(4)  # r = 2: the last active set and how it was answered (allocate_r2)
+        self.F = np.empty((n, n + 3))  # r = 2: the warm vertex's augmented system (allocate_r2)
         self.C = np.empty((2 * m, r))
         self.bb = np.empty(2 * m)
         self.y0 = np.empty(r)
@@ -512,7 +623,7 @@ def distribute(AT, wrench, t_min, t_max, tol: float | None = None, method: str =
     elif method == "r2" and r == 2:
         k = work
         status, v = allocate_r2(
-            AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.N, k.Rm, k.zc, k.tau_p, k.P0, k.P1, k.warm
+            AT, w, lo, hi, tol, k.tau, k.H, k.V, k.beta, k.N, k.Rm, k.zc, k.tau_p, k.P0, k.P1, k.warm, k.F
         )
     elif method == "qp" and r >= 1:
         k = work

@@ -133,14 +133,14 @@ def test_warm_started_r2_gives_the_cold_optimum_along_a_path():
     problems: a slowly moving pose and wrench (1000 steps, the active set mostly kept, sometimes changing), the
     feasible answers equal to 1e-9 relative, the same feasibility, and the warm guess taken on most steps
     (else this test would only test the cold path)."""
-    from cdprlab.allocation import AllocationWork, _warm_point, allocate_r2
+    from cdprlab.allocation import AllocationWork, allocate_r2
     from cdprlab.robot import load_robot
 
     robot = load_robot("ipanema3")
     lo, hi = robot.tension_bounds()
     tol = 1e-9 * float(hi.max())
     warm, cold = AllocationWork(6, 8), AllocationWork(6, 8)
-    accepted = differs = feasible = changes = 0
+    accepted = vertex = differs = feasible = changes = 0
     for k in range(1000):
         t = 1e-3 * k
         p = np.array([0.5 * np.cos(2 * t), 0.5 * np.sin(2 * t), 0.2 * t])
@@ -149,20 +149,24 @@ def test_warm_started_r2_gives_the_cold_optimum_along_a_path():
         dw = np.array([60 * np.sin(3 * t), 60 * np.cos(3 * t), 0.0, 5.0 * np.sin(t), 0.0, 2.0])
         w = -robot.gravity_wrench(X) + dw
         guess = warm.warm.copy()
-        s1, _ = allocate_r2(AT, w, lo, hi, tol, warm.tau, *warm.qr(), warm.P0, warm.P1, warm.warm)
+        s1, _ = allocate_r2(AT, w, lo, hi, tol, warm.tau, *warm.qr(), warm.P0, warm.P1, warm.warm, warm.F)
         cold.warm[:] = 0.0
-        s2, _ = allocate_r2(AT, w, lo, hi, tol, cold.tau, *cold.qr(), cold.P0, cold.P1, cold.warm)
+        s2, _ = allocate_r2(AT, w, lo, hi, tol, cold.tau, *cold.qr(), cold.P0, cold.P1, cold.warm, cold.F)
         assert s1 == s2
-        changes += not np.array_equal(guess, warm.warm)  # a new active set (a cold solve after a rejected guess)
+        changes += not np.array_equal(guess[:3], warm.warm[:3])  # a new active set (a cold solve after a rejected guess)
         if s1 == 0:
             feasible += 1
             scale = max(1.0, float(np.abs(cold.tau).max()))
             differs += not np.abs(warm.tau - cold.tau).max() <= 1e-9 * scale
-            if guess[0] > 0 and _warm_point(warm.N, warm.tau_p, lo, hi, guess)[0]:
-                accepted += 1
+            accepted += warm.warm[3] > 0  # the warm guess answered (2: QR-free vertex, 1: after the QR)
+            vertex += warm.warm[3] == 2
+            assert cold.warm[3] == 0
+            # the least-norm solution the warm vertex gives without the QR, against the cold QR's
+            assert np.abs(warm.tau_p - cold.tau_p).max() <= 1e-9 * scale
             # the KKT conditions of the answer, checked independently (scipy null space + NNLS)
             assert kkt_residual(AT, warm.tau, lo, hi, 1e-7) <= 1e-7 * scale
     assert differs == 0
     assert feasible > 900
     assert accepted > 0.8 * feasible, (accepted, feasible)
+    assert vertex > 0.8 * feasible, (vertex, feasible)
     assert changes >= 2  # the path crosses a change of active set

@@ -240,7 +240,7 @@ def allocate_spatial_r2(data, model, Xdot, v, u, t, events, counters):
     lo, hi, tol = data[1], data[2], data[0][0]
     H, V, beta, N, Rm, zc, tau_p, P0, P1 = data[11:20]
     status, viol = allocate_r2(
-        data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31]
+        data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31], data[32]
     )
     return _torques(data, status, viol, u, t, events, counters)
 
@@ -289,7 +289,7 @@ class SpatialAllocator:
         work = AllocationWork(n, m)
         data: tuple[Any, ...] = (opts, lo, hi, np.empty((m, n)), np.empty(n), np.empty(m), np.empty(n))
         data = data + (np.empty(n), np.empty((n, n)), np.zeros(m), work.tau, *work.qr(), work.P0, work.P1)
-        data = data + work.qp() + (work.warm,)
+        data = data + work.qp() + (work.warm, work.F)
         step = STRATEGIES.get(m - n, "allocate_spatial_qp")
         return Built({"allocate": f"{__name__}:{step}"}, data, {"strategy": f"{step}, r = {m - n}"})
 
