@@ -153,7 +153,7 @@ def test_warm_started_r2_gives_the_cold_optimum_along_a_path():
         cold.warm[:] = 0.0
         s2, _ = allocate_r2(AT, w, lo, hi, tol, cold.tau, *cold.qr(), cold.P0, cold.P1, cold.warm, cold.F)
         assert s1 == s2
-        changes += not np.array_equal(guess[:3], warm.warm[:3])  # a new active set (a cold solve after a rejected guess)
+        changes += not np.array_equal(guess[:3], warm.warm[:3])  # a new active set (cold solve after a rejected guess)
         if s1 == 0:
             feasible += 1
             scale = max(1.0, float(np.abs(cold.tau).max()))
