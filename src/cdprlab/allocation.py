@@ -356,13 +356,16 @@ def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
     b0 = lo[i0] if k0 % 2 == 0 else hi[i0]
     b1 = lo[i1] if k1 % 2 == 0 else hi[i1]
     scale = 0.0
+    j = 0
+    for i in range(m):  # column by column: AT is often the transposed view of a C-contiguous (m, n) array
+        if i == i0 or i == i1:
+            continue
+        for a in range(n):
+            t = AT[a, i]
+            F[a, j] = t
+            scale = max(scale, abs(t))
+        j += 1
     for a in range(n):
-        j = 0
-        for i in range(m):
-            if i != i0 and i != i1:
-                F[a, j] = AT[a, i]
-                scale = max(scale, abs(AT[a, i]))
-                j += 1
         F[a, n] = w[a]
         F[a, n + 1] = AT[a, i0]
         F[a, n + 2] = AT[a, i1]

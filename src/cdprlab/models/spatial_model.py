@@ -50,6 +50,7 @@ from cdprlab.models.spatial import (
     quat_to_matrix,
     rigid_body,
     solve_spd,
+    solve_spd6,
 )
 from cdprlab.models.spatial import plant_rhs as _plant_rhs
 
@@ -171,23 +172,29 @@ def nominal_constant(X, Xdot, model):
 
 @njit(**JIT)
 def _wrench(data, model, Xdot, v):
-    """The wrench the cables must apply for v, into data[4]; tau0 into data[5]; A = (A^T)^T = -J (m, n) into data[3]
-    (stored C-contiguous, so the kernels' A^T is its transposed view and the QR reads A row by row)."""
-    A, wv, tau0, xdd, rhs, Lw, zero = data[3], data[4], data[5], data[6], data[7], data[8], data[9]
+    """The wrench problem of v: tau0 into data[5] and, into data[4], the negated wrench -(v / r - J^T tau0).
+
+    The kernels then take J^T (the transposed view of the C-contiguous J, which the QR reads row by row) as
+    their AT: J^T tau = -(v / r - J^T tau0) is A^T tau = v / r - J^T tau0 with both sides negated (A^T = -J^T),
+    the same constraints, so the same tensions (negation is exact), with no copy of A.
+    """
+    wv, tau0, xdd, rhs, Lw, zero = data[4], data[5], data[6], data[7], data[8], data[9]
     Meq, heq, J, Jdot, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_JDOT], model[M_DYN]
     n = heq.shape[0]
     m = J.shape[0]
     for a in range(n):
         rhs[a] = v[a] - heq[a]
-    solve_spd(Meq, rhs, xdd, Lw)
+    if n == NDOF:
+        solve_spd6(Meq, rhs, xdd)  # the plant's 3x3 block solve: no square roots
+    else:
+        solve_spd(Meq, rhs, xdd, Lw)
     cable_tensions(Xdot, xdd, zero, J, Jdot, dyn, tau0)
     radius = data[0][3]
     for a in range(n):
         s = 0.0
         for i in range(m):
-            A[i, a] = -J[i, a]
             s += J[i, a] * tau0[i]
-        wv[a] = v[a] / radius - s
+        wv[a] = s - v[a] / radius
 
 
 @njit(**JIT)
@@ -219,7 +226,7 @@ def allocate_spatial_r0(data, model, Xdot, v, u, t, events, counters):
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
     H, V, beta, N, Rm, zc, tau_p = data[11:18]
-    status, viol = allocate_r0(data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
+    status, viol = allocate_r0(model[M_J].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
     return _torques(data, status, viol, u, t, events, counters)
 
 
@@ -229,7 +236,7 @@ def allocate_spatial_r1(data, model, Xdot, v, u, t, events, counters):
     _wrench(data, model, Xdot, v)
     lo, hi, tol = data[1], data[2], data[0][0]
     H, V, beta, N, Rm, zc, tau_p = data[11:18]
-    status, viol = allocate_r1(data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
+    status, viol = allocate_r1(model[M_J].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p)
     return _torques(data, status, viol, u, t, events, counters)
 
 
@@ -240,7 +247,7 @@ def allocate_spatial_r2(data, model, Xdot, v, u, t, events, counters):
     lo, hi, tol = data[1], data[2], data[0][0]
     H, V, beta, N, Rm, zc, tau_p, P0, P1 = data[11:20]
     status, viol = allocate_r2(
-        data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31], data[32]
+        model[M_J].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p, P0, P1, data[31], data[32]
     )
     return _torques(data, status, viol, u, t, events, counters)
 
@@ -253,7 +260,7 @@ def allocate_spatial_qp(data, model, Xdot, v, u, t, events, counters):
     H, V, beta, N, Rm, zc, tau_p = data[11:18]
     C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act = data[20:31]
     status, viol = allocate_qp(
-        data[3].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p,
+        model[M_J].T, data[4], lo, hi, tol, data[10], H, V, beta, N, Rm, zc, tau_p,
         C, bb, y0, y, Jm, Rq, dq, zq, rv, uq, act,
     )  # fmt: skip
     return _torques(data, status, viol, u, t, events, counters)
@@ -287,6 +294,7 @@ class SpatialAllocator:
         radius = float(model[M_DYN][16])  # cdprlab.models.spatial.RADIUS
         opts = np.array([default_tolerance(lo, hi), 1.0 if self.stop else 0.0, float(m - n), radius])
         work = AllocationWork(n, m)
+        # data[3] (m, n) is no longer read (the kernels take J^T itself, see _wrench); kept so the indices stay
         data: tuple[Any, ...] = (opts, lo, hi, np.empty((m, n)), np.empty(n), np.empty(m), np.empty(n))
         data = data + (np.empty(n), np.empty((n, n)), np.zeros(m), work.tau, *work.qr(), work.P0, work.P1)
         data = data + work.qp() + (work.warm, work.F)
