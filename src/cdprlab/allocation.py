@@ -19,7 +19,9 @@ the convex set {y : lo <= tau_p + N y <= hi}.
   Bruckmann, IEEE T-RO 31(6), 2015) with the least-2-norm objective: the 2m half-planes are
   clipped one after the other from a square that contains the whole feasible set (exact
   Sutherland-Hodgman clipping, at most 2m + 4 vertices), then the point of the polygon nearest
-  to y = 0 is taken (0 itself or the nearest point of an edge).
+  to y = 0 is taken (0 itself or the nearest point of an edge). In a loop it is warm-started from the
+  last step's active set: with two bounds active, the 6 free tensions are solved without the QR
+  (:func:`_warm_vertex`) and accepted only when the KKT conditions hold, which makes them the unique optimum.
 * r > 2 (:func:`allocate_qp`): the dual active-set QP of :func:`cdprlab.tension.qp_project`
   (Goldfarb-Idnani with identity Hessian, exact infeasibility proof), on the null-space
   coordinates.
