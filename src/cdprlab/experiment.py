@@ -533,13 +533,8 @@ _SECTION_BUILDERS = {
 
 
 def _build_trajectory(data: dict[str, Any], source: str, base_dir: Path | None) -> Any:
-    """A planar path (cdprlab.trajectory) or a 3-D one (cdprlab.spatial_paths), by its type."""
-    from cdprlab.spatial_paths import SPATIAL_TRAJECTORIES, spatial_trajectory_from_mapping
-
-    table = dict(data.get("trajectory", {}))
-    if table.get("type") in SPATIAL_TRAJECTORIES:
-        return spatial_trajectory_from_mapping(table, source, base_dir)
-    return trajectory_from_mapping(table, source, base_dir)
+    """The path of [trajectory], by its type (cdprlab.trajectory.TRAJECTORIES, planar and spatial)."""
+    return trajectory_from_mapping(dict(data.get("trajectory", {})), source, base_dir)
 
 
 def _build_disturbance(data: dict[str, Any], source: str, base_dir: Path | None) -> Any:
@@ -568,15 +563,12 @@ def _check_name(data: dict[str, Any], source: str) -> str:
 def start_pose(exp: Experiment) -> np.ndarray:
     """The platform's start pose: the path's first pose plus ``simulation.initial_offset``
     (planar: (dx, dy, dphi); spatial: (dx, dy, dz), the orientation starts on the path)."""
-    from cdprlab.trajectory import sample
+    from cdprlab.trajectory import check_robot, sample
 
-    if getattr(exp.robot, "kind", "planar") == "spatial":
+    kind = getattr(exp.robot, "kind", "planar")
+    check_robot(exp.trajectory, kind, exp.source)
+    if kind == "spatial":
         return _spatial_start(exp)
-    from cdprlab.spatial_paths import SPATIAL_TRAJECTORIES
-
-    if exp.trajectory.type in SPATIAL_TRAJECTORIES:
-        raise ConfigError(exp.source, "trajectory.type", f"{exp.trajectory.type!r} is a 3-D path; the robot is planar")
-
     return sample(exp.trajectory, [0.0])[0, :3] + np.asarray(exp.simulation.initial_offset)
 
 
@@ -600,16 +592,9 @@ def _check_hold(exp: Experiment) -> None:
 
 
 def _spatial_start(exp: Experiment) -> np.ndarray:
-    from cdprlab.spatial_paths import SPATIAL_TRAJECTORIES, sample_spatial
+    from cdprlab.trajectory import sample
 
-    if exp.trajectory.type not in SPATIAL_TRAJECTORIES:
-        raise ConfigError(
-            exp.source,
-            "trajectory.type",
-            f"{exp.trajectory.type!r} is a planar path; a spatial robot needs one of {', '.join(SPATIAL_TRAJECTORIES)}",
-        )
-    traj: Any = exp.trajectory
-    X0 = sample_spatial(traj, [0.0])[0, :7].copy()
+    X0 = sample(exp.trajectory, [0.0])[0, :7].copy()
     X0[:3] += np.asarray(exp.simulation.initial_offset)
     return X0
 

@@ -191,7 +191,7 @@ def _cable_info(result: Result, plant: Built) -> None:
 
 def _spatial_components(exp: Experiment, model) -> tuple[Any, Built, Built]:
     """Allocator, reference and disturbance of a spatial experiment (ConfigError on planar ones)."""
-    from cdprlab.spatial_paths import SpatialWrench, spatial_reference_component, spatial_wrench_component
+    from cdprlab.spatial_paths import SpatialWrench, spatial_wrench_component
 
     if exp.allocation.method != "min-tension":
         raise ConfigError(
@@ -204,7 +204,7 @@ def _spatial_components(exp: Experiment, model) -> tuple[Any, Built, Built]:
             raise ConfigError(exp.source, "disturbance.type", 'a spatial robot takes a 6-D wrench: type = "wrench"')
         dist = None
     alloc = model.allocator(exp.robot, exp.allocation.margin, exp.allocation.fallback == "stop")
-    return alloc, spatial_reference_component(traj, exp.simulation.dt), spatial_wrench_component(dist)
+    return alloc, reference_component(traj, exp.simulation.duration, exp.simulation.dt), spatial_wrench_component(dist)
 
 
 def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
@@ -220,12 +220,7 @@ def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
         return Built(SENSOR, _sensor_arrays(sim, model, seeds[1]) + history, {"history": (3, 4, 5)})
     from cdprlab.trajectory import sample
 
-    if model.pose_size == 7:  # spatial paths sample through their own module (a reference row has 19 values)
-        from cdprlab.spatial_paths import sample_spatial
-
-        guess = sample_spatial(exp.trajectory, [0.0], sim.dt)[0, :7]  # type: ignore[arg-type]
-    else:
-        guess = sample(exp.trajectory, [0.0])[0, : model.pose_size]  # the controller believes it starts on the path
+    guess = sample(exp.trajectory, [0.0], sim.dt)[0, : model.pose_size]  # the controller believes it starts on the path
     return exp.sensing.build(exp.robot, exp.true_robot, X0, guess, sim.dt, sim.n_steps, seeds[2])
 
 

@@ -21,20 +21,19 @@ from numba import njit
 from cdprlab.errors import InfeasibleTensions, WorkspaceError
 from cdprlab.kinematics import cable_geometry, hull_equations
 from cdprlab.tension import box_constraints, lambda_interval, lp_minmax, null_basis, null_vector_4, pseudo_inverse_apply
-from cdprlab.trajectory import compile_trajectory, reference, sample
+from cdprlab.trajectory import sample
 
 # what first_bad_sample found at the sample it returns
 OUT_OF_FRAME, INFEASIBLE, ILL_CONDITIONED = 1, 2, 3
 
 
 @njit(cache=True, error_model="numpy")
-def first_bad_sample(start, times, traj_code, traj_params, traj_table, geom, hull, mass, inertia, gx, gy, lo, hi):
+def first_bad_sample(start, times, refs, geom, hull, mass, inertia, gx, gy, lo, hi):
     """(index, kind) of the first sample from ``start`` on that leaves the frame (every
     attachment strictly inside the hull ``hull`` rows (n_x, n_y, offset), n.p + offset < 0),
     has no tensions in [lo, hi] for the wrench M Xdd_d - m g, or has an ill-conditioned
     J^T J (kind ILL_CONDITIONED: let the Python path decide); (-1, 0) when there is none."""
     m = geom.shape[0]
-    ref = np.empty(9)
     lengths = np.empty(m)
     units = np.empty((m, 2))
     arms = np.empty((m, 2))
@@ -57,7 +56,7 @@ def first_bad_sample(start, times, traj_code, traj_params, traj_table, geom, hul
     y = np.empty(r)
     tol = 1e-9 * max(1.0, abs(lo), abs(hi))
     for k in range(start, times.shape[0]):
-        reference(traj_code, traj_params, traj_table, times[k], ref)
+        ref = refs[k]
         # frame: every attachment point strictly inside the anchors' convex hull
         c = np.cos(ref[2])
         s = np.sin(ref[2])
@@ -98,14 +97,14 @@ def check_path(exp, rate: float = 100.0) -> None:
     tensions in [t_min, t_max], or where the platform leaves the frame."""
     robot = exp.robot
     times = np.arange(0.0, exp.simulation.duration + 0.5 / rate, 1.0 / rate)
-    code, params, table = compile_trajectory(exp.trajectory, float(times.max(initial=0.0)), 1e-3)
+    refs = sample(exp.trajectory, times)  # X_d, X_d', X_d'' (samples, 9) by the path's own step
     geom = robot.geometry
     hull = hull_equations(robot.anchors)
     gx, gy = robot.gravity
     start = 0
     while True:
         k, kind = first_bad_sample(
-            start, times, code, params, table, geom, hull,
+            start, times, refs, geom, hull,
             float(robot.mass), float(robot.inertia), float(gx), float(gy),
             float(robot.tension_min), float(robot.tension_max),
         )  # fmt: skip
