@@ -13,11 +13,9 @@ from scipy.optimize import linprog
 
 from cdprlab.experiment import load_experiment
 from cdprlab.simulation import simulate
+from cdprlab.allocation_methods import fallback, kernel_args, objective
 from cdprlab.tension import (
-    FALLBACKS,
-    METHODS,
     allocate_redundant,
-    choose_lambda,
     null_basis,
     null_vector_4,
     pseudo_inverse_apply,
@@ -25,7 +23,15 @@ from cdprlab.tension import (
 
 RNG = np.random.default_rng(77)
 RADIUS = 0.05
-MIN_TENSION, CENTERED, CLOSED_FORM = METHODS["min-tension"], METHODS["centered"], METHODS["closed-form"]
+MIN_TENSION, CENTERED, CLOSED_FORM = "min-tension", "centered", "closed-form"
+
+
+def choose_lambda(tau_p, d, lo, hi, method, fallback_name="closest", previous=0.0):
+    """The m = 4 kernel with the registry's objective and fallback as its data."""
+    from cdprlab.tension import choose_lambda as kernel
+
+    centered, target = kernel_args(objective(method), lo, hi)
+    return kernel(tau_p, d, lo, hi, centered, target, fallback(fallback_name).holds, previous)
 
 
 def workspace(m):
@@ -56,11 +62,13 @@ def basis_of(J):
     return N
 
 
-def allocate(N, tau_p, lo, hi, method, fallback=0, u_prev=None):
+def allocate(N, tau_p, lo, hi, method, fallback_name="closest", u_prev=None):
     """Run the kernel; return (feasible, violation, u_null, tensions)."""
     m = N.shape[0]
     u_null = np.zeros(m) if u_prev is None else np.array(u_prev, float)
-    feasible, violation = allocate_redundant(N, tau_p, lo, hi, RADIUS, method, fallback, u_null, **workspace(m))
+    centered, target = kernel_args(objective(method), lo, hi)
+    holds = fallback(fallback_name).holds
+    feasible, violation = allocate_redundant(N, tau_p, lo, hi, RADIUS, centered, target, holds, u_null, **workspace(m))
     return feasible, violation, u_null, tau_p - u_null / RADIUS  # tau = tau_p + D z, D = -N / r
 
 
@@ -168,7 +176,7 @@ def test_one_degree_of_redundancy_matches_the_closed_form_interval():
         N = n[:, None].copy()
         d = -n / RADIUS
         for method in (MIN_TENSION, CENTERED, CLOSED_FORM):
-            lam, ok = choose_lambda(tau_p, d, lo, hi, method, 0, 0.0)
+            lam, ok = choose_lambda(tau_p, d, lo, hi, method)
             feasible, _, u_null, tau = allocate(N, tau_p, lo, hi, method)
             assert feasible == ok
             if ok:
@@ -207,7 +215,7 @@ def test_closest_fallback_minimises_the_largest_violation(r):
         if lp_feasible(N, tau_p, lo, hi):
             continue
         for method in (MIN_TENSION, CLOSED_FORM, CENTERED):
-            feasible, violation, u_null, tau = allocate(N, tau_p, lo, hi, method, FALLBACKS["closest"])
+            feasible, violation, u_null, tau = allocate(N, tau_p, lo, hi, method, "closest")
             assert not feasible
             best = lp_least_violation(N, tau_p, lo, hi)
             assert best > 0.0
@@ -217,7 +225,7 @@ def test_closest_fallback_minimises_the_largest_violation(r):
             np.testing.assert_allclose(J.T @ u_null, 0.0, atol=1e-10)
         if r == 1:  # never worse than the m = 4 path's closest (which equalises the two binding cables)
             n = N[:, 0]
-            lam, _ = choose_lambda(tau_p, -n / RADIUS, lo, hi, 0, 0, 0.0)
+            lam, _ = choose_lambda(tau_p, -n / RADIUS, lo, hi, MIN_TENSION)
             tau4 = tau_p - lam * n / RADIUS
             assert violation <= max((lo - tau4).max(), (tau4 - hi).max()) + 1e-9
         checked += 1
@@ -232,13 +240,13 @@ def test_hold_fallback_keeps_the_previous_internal_torques():
         if lp_feasible(N, tau_p, lo, hi):
             continue
         previous = N @ RNG.normal(size=4)  # internal torques in the current null space
-        feasible, violation, u_null, tau = allocate(N, tau_p, lo, hi, MIN_TENSION, FALLBACKS["hold"], previous)
+        feasible, violation, u_null, tau = allocate(N, tau_p, lo, hi, MIN_TENSION, "hold", previous)
         assert not feasible
         np.testing.assert_allclose(u_null, previous, atol=1e-12)
         assert violation == pytest.approx(max((lo - tau).max(), (tau - hi).max()), abs=1e-12)
         # torques from another null space are projected onto the current one
         other = RNG.normal(size=7)
-        _, _, u_null, _ = allocate(N, tau_p, lo, hi, MIN_TENSION, FALLBACKS["hold"], other)
+        _, _, u_null, _ = allocate(N, tau_p, lo, hi, MIN_TENSION, "hold", other)
         np.testing.assert_allclose(u_null, N @ (N.T @ other), atol=1e-12)
         checked += 1
     assert checked > 10

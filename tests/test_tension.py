@@ -89,15 +89,15 @@ def test_lambda_interval_and_choices():
     L, U, _, _ = lambda_interval(tau_p, d, 5.0, 60.0)
     # 5 <= tau_p - 0.5 lam <= 60  ->  lam in [-40, 10]
     assert (L, U) == pytest.approx((-40.0, 10.0))
-    lam, ok = choose_lambda(tau_p, d, 5.0, 60.0, 0, 0, 0.0)
+    lam, ok = choose_lambda(tau_p, d, 5.0, 60.0, False, 0.0, False, 0.0)
     assert ok and lam == pytest.approx(10.0)  # min-tension: the smallest cable at its bound
-    lam, ok = choose_lambda(tau_p, d, 5.0, 60.0, 1, 0, 0.0)
+    lam, ok = choose_lambda(tau_p, d, 5.0, 60.0, True, 32.5, False, 0.0)
     assert ok and lam == pytest.approx(-15.0)  # centered
     # infeasible: the spread of tau_p exceeds the band; hold keeps the previous value
     wide = np.array([0.0, 100.0, 20.0, 20.0])
-    lam, ok = choose_lambda(wide, d, 5.0, 60.0, 0, 1, 1.25)
+    lam, ok = choose_lambda(wide, d, 5.0, 60.0, False, 0.0, True, 1.25)
     assert not ok and lam == 1.25
-    lam, ok = choose_lambda(wide, d, 5.0, 60.0, 0, 0, 0.0)
+    lam, ok = choose_lambda(wide, d, 5.0, 60.0, False, 0.0, False, 0.0)
     tau = wide + lam * d
     assert not ok and (5.0 - tau.min()) == pytest.approx(tau.max() - 60.0)  # closest: equal violations
 

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from cdprlab import config
+from cdprlab import allocation_methods, config
+from cdprlab.allocation_methods import FALLBACKS, OBJECTIVES
 from cdprlab.config import field
 from cdprlab.control import CONTROLLERS, Controller
 from cdprlab.disturbance import Disturbance, disturbance_from_mapping
@@ -28,7 +29,6 @@ from cdprlab.drives import Drives
 from cdprlab.errors import ConfigError
 from cdprlab.robot import Robot, SpatialRobot, any_robot_from_mapping, resolve_robot, robot_from_mapping
 from cdprlab.sensors import Sensing
-from cdprlab.tension import FALLBACKS, METHODS
 from cdprlab.trajectory import Trajectory, trajectory_from_mapping
 
 Vec3 = tuple[float, float, float]
@@ -36,25 +36,22 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class Allocation:
-    """Positive-tension allocation of eqs. (21)-(27) (see cdprlab.tension)."""
+    """Positive-tension allocation of eqs. (21)-(27) (see cdprlab.tension, cdprlab.allocation_methods)."""
 
-    method: str = field("min-tension", doc="min-tension, centered or closed-form")
-    fallback: str = field("closest", doc="when no admissible internal force exists: closest, hold or stop")
+    method: str = field("min-tension", doc=f"the objective: {', '.join(OBJECTIVES)}")
+    fallback: str = field("closest", doc=f"when no admissible internal force exists: {', '.join(FALLBACKS)}")
     margin: float = field(4.0, check="nonnegative", doc="allocate for tensions >= t_min + margin (N)")
 
     def check(self, source: str) -> None:
-        if self.method not in METHODS:
-            raise ConfigError(
-                source,
-                "allocation.method",
-                f"unknown {self.method!r} (known: {', '.join(METHODS)})",
-            )
-        if self.fallback not in FALLBACKS:
-            raise ConfigError(
-                source,
-                "allocation.fallback",
-                f"unknown {self.fallback!r} (known: {', '.join(FALLBACKS)})",
-            )
+        """Both names must be registered (the message lists the registries)."""
+        allocation_methods.objective(self.method, source)
+        allocation_methods.fallback(self.fallback, source)
+
+    def check_robot(self, robot_kind: str, source: str) -> None:
+        """Both must exist for the robot's kind (a spatial robot allocates the least 2-norm tensions)."""
+        am = allocation_methods
+        am.check_robot(am.objective(self.method), robot_kind, source, "allocation.method")
+        am.check_robot(am.fallback(self.fallback), robot_kind, source, "allocation.fallback")
 
 
 @dataclass(frozen=True)
@@ -314,6 +311,8 @@ class Experiment:
             _check_start(exp)  # a new start pose (the old one was checked with this experiment)
         if touched & {"controller", "trajectory", "simulation"}:
             _check_hold(exp)
+        if "allocation" in touched:
+            exp.allocation.check_robot(getattr(exp.robot, "kind", "planar"), exp.source)
         return exp
 
 
@@ -458,6 +457,7 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     validate(true, source, "uncertainty")
     _check_start(exp)
     _check_hold(exp)
+    exp.allocation.check_robot(getattr(robot, "kind", "planar"), source)
     return exp
 
 

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numba import typeof
 
+from cdprlab.allocation_methods import fallback
 from cdprlab.control.base import model_jacobian
 from cdprlab.core.component import Built
 from cdprlab.core.integrators import RK4
@@ -193,17 +194,15 @@ def _spatial_components(exp: Experiment, model) -> tuple[Any, Built, Built]:
     """Allocator, reference and disturbance of a spatial experiment (ConfigError on planar ones)."""
     from cdprlab.spatial_paths import SpatialWrench, spatial_wrench_component
 
-    if exp.allocation.method != "min-tension":
-        raise ConfigError(
-            exp.source, "allocation.method", 'a spatial robot allocates the least-2-norm tensions: use "min-tension"'
-        )
+    exp.allocation.check_robot("spatial", exp.source)  # a spatial robot allocates the least 2-norm tensions
     dist: Any = exp.disturbance
     traj: Any = exp.trajectory
     if not isinstance(dist, SpatialWrench):
         if dist.type != "none":
             raise ConfigError(exp.source, "disturbance.type", 'a spatial robot takes a 6-D wrench: type = "wrench"')
         dist = None
-    alloc = model.allocator(exp.robot, exp.allocation.margin, exp.allocation.fallback == "stop")
+    stops = fallback(exp.allocation.fallback).stops
+    alloc = model.allocator(exp.robot, exp.allocation.margin, stops)
     return alloc, reference_component(traj, exp.simulation.duration, exp.simulation.dt), spatial_wrench_component(dist)
 
 

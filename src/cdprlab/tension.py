@@ -9,19 +9,15 @@ eq. (13) as an affine function of lambda, tau = tau_p + lambda d with d = -n / r
 bound lo <= tau_i <= hi gives one bound on lambda: the admissible set is one interval,
 found in one pass. Adding lambda n to u *lowers* the tensions along n (references, sec. 4).
 
-Methods (``allocation.method``):
-
-* ``min-tension``: the point of the interval with the smallest ||tau||_2 (for n > 0 this
-  is the end where one cable sits at the lower bound);
-* ``centered``: the middle of the interval;
-* ``closed-form``: Pott's (2009) smooth closed form, ||tau - (lo + hi)/2||_2 minimal,
-  moved into the interval when it falls outside (it can miss feasible solutions only when
-  used alone; here it is always projected onto the exact admissible interval).
+The objective (``allocation.method``, :mod:`cdprlab.allocation_methods`) reaches the kernels as
+data: ``target``, the tension the least-distance problem min ||tau - target||_2 aims at (0 for
+``min-tension``, (lo + hi)/2 for Pott's (2009) ``closed-form``, always projected onto the exact
+admissible interval), and ``centered`` (the middle of the interval, Chebyshev centre for r > 1).
 
 An empty interval is an infeasible step: it is counted and recorded as an event, and the
-fallback (``allocation.fallback``) applies: ``closest`` (the lambda that equalises the two
-binding violations, so the larger violation is smallest), ``hold`` (the previous lambda),
-or ``stop`` (end the run).
+fallback (``allocation.fallback``) applies: by default the lambda that equalises the two
+binding violations (so the larger violation is smallest, ``closest``); with ``hold`` the
+previous lambda; a fallback that ``stops`` ends the run.
 """
 
 from __future__ import annotations
@@ -37,10 +33,6 @@ from cdprlab.core.kernels import C_INFEASIBLE, INFEASIBLE, JIT, JIT_INLINE, STOP
 from cdprlab.dynamics import cable_tensions, solve3
 from cdprlab.errors import InfeasibleTensions
 from cdprlab.jit import NO_RUNTIME
-
-METHODS = {"min-tension": 0, "centered": 1, "closed-form": 2}
-FALLBACKS = {"closest": 0, "hold": 1, "stop": 2}
-FALLBACK_STOP = FALLBACKS["stop"]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -142,18 +134,22 @@ def lambda_interval(tau_p, d, lo, hi):
 
 
 @njit(cache=True, error_model="numpy")
-def choose_lambda(tau_p, d, lo, hi, method, fallback, previous):
-    """The internal-force coefficient lambda; returns (lambda, feasible)."""
+def choose_lambda(tau_p, d, lo, hi, centered, target, hold, previous):
+    """The internal-force coefficient lambda; returns (lambda, feasible).
+
+    Feasible: the middle of the admissible interval when ``centered`` (and it is bounded), else the
+    lambda of least ||tau_p + lambda d - target|| on it. Infeasible: ``previous`` when ``hold``, else
+    the least largest violation of the two binding bounds.
+    """
     L, U, iL, iU = lambda_interval(tau_p, d, lo, hi)
     feasible = L <= U
     if feasible:
-        if method == 1 and np.isfinite(L) and np.isfinite(U):
+        if centered and np.isfinite(L) and np.isfinite(U):
             lam = 0.5 * (L + U)
         else:
             dd = 0.0
             for i in range(d.shape[0]):
                 dd += d[i] * d[i]
-            target = 0.0 if method == 0 else 0.5 * (lo + hi)
             acc = 0.0
             for i in range(d.shape[0]):
                 acc += (target - tau_p[i]) * d[i]
@@ -162,7 +158,7 @@ def choose_lambda(tau_p, d, lo, hi, method, fallback, previous):
                 lam = L
             if lam > U:
                 lam = U
-    elif fallback == 1:
+    elif hold:
         lam = previous
     elif not np.isfinite(L):
         lam = U
@@ -241,7 +237,7 @@ def distribute_tensions(W: np.ndarray, wrench, t_min: float, t_max: float) -> np
                 f"no tensions in [{t_min}, {t_max}] N produce the wrench {w.tolist()} "
                 f"(admissible internal force interval is empty: [{L:.6g}, {U:.6g}])"
             )
-        lam, _ = choose_lambda(tau_p, n, float(t_min), float(t_max), 0, 0, 0.0)
+        lam, _ = choose_lambda(tau_p, n, float(t_min), float(t_max), False, 0.0, False, 0.0)  # least 2-norm
         return tau_p + lam * n
     from scipy.optimize import linprog, minimize  # imported when needed (~0.1 s)
 
@@ -577,16 +573,16 @@ def lp_minmax(C, b, w, T, basis, y):
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def allocate_redundant(
-    N, tau_p, lo, hi, radius, method, fallback, u_null,
+    N, tau_p, lo, hi, radius, centered, target, hold, u_null,
     C, b, w, y0, y, ykeep, Jm, R, d, z, rv, uq, act, T, basis,
 ):  # fmt: skip
     """Internal-force torques u_null = N z for m > 4 cables; returns (feasible, violation).
 
-    ``method``: 0 min-tension (min ||tau||), 2 closed-form (min ||tau - (lo + hi)/2||), 1
-    centered (the Chebyshev centre of the admissible set in null-space coordinates; of the
-    set of centres, the point nearest (lo + hi)/2). On an infeasible step ``fallback``:
-    0 and 2 closest (least largest bound violation, then nearest the objective's target),
-    1 hold (the previous u_null projected onto the current null space). ``u_null`` holds
+    The objective (cdprlab.allocation_methods): min ||tau - target|| over the admissible set, or,
+    when ``centered``, the Chebyshev centre of that set in null-space coordinates (of the set of
+    centres, the point nearest ``target``). On an infeasible step: the least largest bound
+    violation, then nearest the target; with ``hold`` the previous u_null projected onto the
+    current null space. ``u_null`` holds
     the previous internal torques on entry and the new ones on return. ``violation`` is the
     largest predicted bound violation of the returned allocation (N; <= 0 when feasible).
     Scratch: C (2m, r), b, w (2m,), y0, y, ykeep, d, z, rv (r,), Jm, R (r, r), uq (r + 1,),
@@ -601,7 +597,6 @@ def allocate_redundant(
     box_constraints(N, tau_p, lo, hi, C, b)
     scale = max(1.0, abs(lo), abs(hi))
     tol = 1e-11 * scale
-    target = 0.0 if method == 0 else 0.5 * (lo + hi)
     for j in range(r):
         acc = 0.0
         for i in range(m):
@@ -616,9 +611,9 @@ def allocate_redundant(
                     y[j] = ykeep[j]
             break
         feasible = status == QP_OPTIMAL
-        if feasible and method != 1:
+        if feasible and not centered:
             break
-        if not feasible and fallback == 1:
+        if not feasible and hold:
             break
         if feasible:  # centered: w_k = ||N_i||, -t* is the radius of the largest ball
             for i in range(m):
@@ -636,7 +631,7 @@ def allocate_redundant(
         t += tol
         for k in range(2 * m):
             b[k] -= w[k] * t
-    if not feasible and fallback == 1:
+    if not feasible and hold:
         for j in range(r):
             acc = 0.0
             for i in range(m):
@@ -680,11 +675,11 @@ def _predicted_tensions(model, P, JtJ, w, Xdot, v, u_p, tau_p, xdd_hat, vres):
 
 
 @njit(**JIT)
-def _infeasible(events, counters, t, value, fallback):
+def _infeasible(events, counters, t, value, stops):
     """Count and record an infeasible step; the run's new status (stop, or go on)."""
     counters[C_INFEASIBLE] += 1
     event(events, counters, t, INFEASIBLE, -1, value)
-    return STOPPED_INFEASIBLE if fallback == FALLBACK_STOP else 0
+    return STOPPED_INFEASIBLE if stops else 0
 
 
 @njit(**JIT_INLINE)
@@ -698,12 +693,11 @@ def allocate_one(data, model, Xdot, v, u, t, events, counters):
         for i in range(nvec.shape[0]):
             dvec[i] = -nvec[i] / radius
     _predicted_tensions(model, P, JtJ, w, Xdot, v, u_p, tau_p, xdd_hat, vres)
-    fallback = int(opts[3])
-    value, feasible = choose_lambda(tau_p, dvec, opts[0], opts[1], int(opts[2]), fallback, lam[0])
+    value, feasible = choose_lambda(tau_p, dvec, opts[0], opts[1], opts[2] > 0.0, opts[3], opts[4] > 0.0, lam[0])
     lam[0] = value
     for i in range(u.shape[0]):
         u[i] = u_p[i] + value * nvec[i]
-    status = 0 if feasible else _infeasible(events, counters, t, value, fallback)
+    status = 0 if feasible else _infeasible(events, counters, t, value, opts[5] > 0.0)
     return status, value
 
 
@@ -716,10 +710,9 @@ def allocate_qp(data, model, Xdot, v, u, t, events, counters):
     if model[M_INFO][I_CONSTANT] == 0.0:
         null_basis(model[M_J], H, V, beta, N)
     _predicted_tensions(model, P, JtJ, w, Xdot, v, u_p, tau_p, xdd_hat, vres)
-    fallback = int(opts[3])
     radius = model[M_INFO][I_RADIUS]
     feasible, value = allocate_redundant(
-        N, tau_p, opts[0], opts[1], radius, int(opts[2]), fallback, u_null,
+        N, tau_p, opts[0], opts[1], radius, opts[2] > 0.0, opts[3], opts[4] > 0.0, u_null,
         C, b, wq, y0, y, ykeep, Jm, R, d, z, rv, uq, act, T, basis,
     )  # fmt: skip
     lam = 0.0
@@ -727,7 +720,7 @@ def allocate_qp(data, model, Xdot, v, u, t, events, counters):
         u[i] = u_p[i] + u_null[i]
         lam += u_null[i] * u_null[i]
     lam = np.sqrt(lam)
-    status = 0 if feasible else _infeasible(events, counters, t, value, fallback)
+    status = 0 if feasible else _infeasible(events, counters, t, value, opts[5] > 0.0)
     return status, lam
 
 
@@ -743,7 +736,9 @@ def pass_through(data, model, Xdot, v, u, t, events, counters):
 class Allocator:
     """Positive-tension allocation as a loop component: the strategy is chosen from the degree of
     redundancy r = m - n (closed form for r = 1, the QP / LP for r > 1) or, for controllers that
-    output torques, none."""
+    output torques, none. ``method`` and ``fallback`` name entries of
+    :data:`cdprlab.allocation_methods.OBJECTIVES` and :data:`~cdprlab.allocation_methods.FALLBACKS`,
+    which reach the compiled step as data (opts = [lo, hi, centered, target, holds, stops])."""
 
     method: str = "min-tension"
     fallback: str = "closest"
@@ -757,7 +752,11 @@ class Allocator:
         model = nominal.data
         J = model[M_J]
         m, n = J.shape
-        opts = np.array([self.lo, self.hi, METHODS[self.method], FALLBACKS[self.fallback]], float)
+        from cdprlab.allocation_methods import fallback, kernel_args, objective
+
+        centered, target = kernel_args(objective(self.method), self.lo, self.hi)
+        fb = fallback(self.fallback)
+        opts = np.array([self.lo, self.hi, float(centered), target, float(fb.holds), float(fb.stops)], float)
         constant = model[M_INFO][I_CONSTANT] > 0.0
         P = np.empty((m, n))
         JtJ, w = np.empty((n, n)), np.empty(n)
