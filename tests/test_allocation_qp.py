@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
+from cdprlab.allocation_methods import fallback, kernel_args, objective
 from cdprlab.experiment import load_experiment
 from cdprlab.simulation import simulate
-from cdprlab.allocation_methods import fallback, kernel_args, objective
 from cdprlab.tension import (
     allocate_redundant,
     null_basis,

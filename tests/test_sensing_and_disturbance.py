@@ -64,3 +64,19 @@ def test_quantized_measurement_is_on_the_grid():
     res = simulate(exp)
     # measured x at t_0 is round(0.0123 / q) q = 0.012, so e_x(0) = -0.012 and s_x(0) = Lambda e_x(0)
     assert res.s[0, 0] == pytest.approx(-10.0 * 0.012, abs=1e-12)
+
+
+def test_disturbance_registry_states_its_types_and_refuses_the_wrong_robot_kind():
+    import dataclasses
+
+    from cdprlab.disturbance import DISTURBANCES, components, describe
+    from cdprlab.errors import ConfigError
+
+    keys = {f.name for f in dataclasses.fields(Disturbance)} - {"type"}
+    assert keys == {k for cls in components().values() for k in describe(cls)["keys"]}  # the section is generated
+    assert describe(DISTURBANCES["wrench"])["robots"] == ("spatial",)
+    with pytest.raises(ConfigError, match="wrench") as err:
+        load_experiment("ipanema3-helix", {"disturbance.type": "sinusoid"})
+    assert err.value.key == "disturbance.type"
+    with pytest.raises(ConfigError, match=", ".join(components())):
+        load_experiment("paper-case2", {"disturbance.type": "sinusoid+gust"})

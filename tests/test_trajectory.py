@@ -48,3 +48,42 @@ def test_csv_path_is_interpolated_and_holds_at_the_end(tmp_path):
     np.testing.assert_allclose(ref[:2, 0], 0.1 * np.sin(np.pi * np.array([0.5, 1.0]) / 2) ** 2, atol=2e-5)
     np.testing.assert_allclose(ref[2, :3], rows[-1, 1:], atol=1e-12)
     np.testing.assert_allclose(ref[2, 3:], 0.0)
+
+
+def _moving_defaults():
+    from cdprlab.trajectory import TRAJECTORIES
+
+    return [cls() for cls in TRAJECTORIES.values() if "file" not in cls.__dataclass_fields__]
+
+
+@pytest.mark.parametrize("path", _moving_defaults(), ids=lambda p: p.type)
+def test_stated_smoothness_holds(path):
+    """X_d'' has no jump when the path claims C2, and the jerk none when it claims C3 (a quintic fails the latter)."""
+    from cdprlab.trajectory import describe
+
+    h = 1e-4
+    t = np.arange(0.0, 8.0, h)
+    rows = sample(path, t)
+    acc = rows[:, 6:9] if path.row_size == 9 else rows[:, 13:19]
+    k = path.continuity
+    assert describe(type(path))["smoothness"] == f"C{k}"
+    assert k >= 2
+    assert np.abs(np.diff(acc, axis=0)).max() < 1e-2  # jerk * h, jerk of a few m/s^3 at most
+    jerk = np.diff(acc, axis=0) / h
+    jump = np.abs(np.diff(jerk, axis=0)).max()  # snap * h where the jerk is continuous
+    if k >= 3:
+        assert jump < 0.05
+    else:  # C2 exactly: the jerk jumps (the claim is not higher than the truth)
+        assert jump > 0.5
+
+
+def test_a_path_for_the_other_robot_kind_is_refused_with_the_right_ones_listed():
+    from cdprlab.errors import ConfigError
+    from cdprlab.experiment import load_experiment
+    from cdprlab.trajectory import names
+
+    with pytest.raises(ConfigError, match=", ".join(names("planar"))) as err:
+        load_experiment("paper-case2", {"trajectory.type": "helix"})
+    assert err.value.key == "trajectory.type"
+    with pytest.raises(ConfigError, match=", ".join(names("spatial"))):
+        load_experiment("ipanema3-helix", {"trajectory.type": "circle"})

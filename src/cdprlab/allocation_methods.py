@@ -105,9 +105,9 @@ class Stop:
 
 
 #: method name -> objective dataclass (the one list of allocation objectives)
-OBJECTIVES: dict[str, type] = {"min-tension": MinTension, "centered": Centered, "closed-form": ClosedForm}
+OBJECTIVES: dict[str, Any] = {"min-tension": MinTension, "centered": Centered, "closed-form": ClosedForm}
 #: fallback name -> fallback dataclass (the one list of infeasible-step behaviours)
-FALLBACKS: dict[str, type] = {"closest": Closest, "hold": Hold, "stop": Stop}
+FALLBACKS: dict[str, Any] = {"closest": Closest, "hold": Hold, "stop": Stop}
 #: either registry's entries (frozen dataclasses with the ClassVars above)
 Objective = Any
 Fallback = Any
@@ -123,7 +123,7 @@ def fallback(name: str, source: str = "", key: str = "allocation.fallback") -> F
     return _pick(FALLBACKS, name, source, key)
 
 
-def _pick(registry: dict[str, type], name: str, source: str, key: str) -> Any:
+def _pick(registry: dict[str, Any], name: str, source: str, key: str) -> Any:
     if not isinstance(name, str) or name not in registry:
         raise ConfigError(source, key, f"unknown {name!r} (known: {', '.join(registry)})")
     return registry[name]()

@@ -25,6 +25,7 @@ from cdprlab.allocation_methods import FALLBACKS, OBJECTIVES
 from cdprlab.config import field
 from cdprlab.control import CONTROLLERS, Controller
 from cdprlab.disturbance import Disturbance, disturbance_from_mapping
+from cdprlab.disturbance import check_robot as check_disturbance
 from cdprlab.drives import Drives
 from cdprlab.errors import ConfigError
 from cdprlab.robot import Robot, SpatialRobot, any_robot_from_mapping, resolve_robot, robot_from_mapping
@@ -313,6 +314,8 @@ class Experiment:
             _check_hold(exp)
         if "allocation" in touched:
             exp.allocation.check_robot(getattr(exp.robot, "kind", "planar"), exp.source)
+        if "disturbance" in touched:
+            check_disturbance(exp.disturbance, getattr(exp.robot, "kind", "planar"), exp.source)
         return exp
 
 
@@ -458,6 +461,7 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     _check_start(exp)
     _check_hold(exp)
     exp.allocation.check_robot(getattr(robot, "kind", "planar"), source)
+    check_disturbance(exp.disturbance, getattr(robot, "kind", "planar"), source)
     return exp
 
 
@@ -538,13 +542,8 @@ def _build_trajectory(data: dict[str, Any], source: str, base_dir: Path | None) 
 
 
 def _build_disturbance(data: dict[str, Any], source: str, base_dir: Path | None) -> Any:
-    """A planar disturbance (cdprlab.disturbance) or a 6-D wrench (type "wrench", cdprlab.spatial_paths)."""
-    from cdprlab.spatial_paths import spatial_wrench_from_mapping
-
-    table = dict(data.get("disturbance", {}))
-    if table.get("type") == "wrench":
-        return spatial_wrench_from_mapping(table, source)
-    return disturbance_from_mapping(table, source, base_dir)
+    """The disturbance of [disturbance], by its type (cdprlab.disturbance.DISTURBANCES)."""
+    return disturbance_from_mapping(dict(data.get("disturbance", {})), source, base_dir)
 
 
 def _build_section(section: str, data: dict[str, Any], source: str, base_dir: Path | None, n: int = 3) -> Any:

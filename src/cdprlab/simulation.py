@@ -50,7 +50,7 @@ from cdprlab.core.kernels import (
     STATUS_NAMES,
 )
 from cdprlab.core.loop import compiled_loop
-from cdprlab.disturbance import disturbance_component
+from cdprlab.disturbance import check_robot as check_disturbance
 from cdprlab.errors import ConfigError
 from cdprlab.experiment import Experiment, start_pose
 from cdprlab.models import model_for
@@ -91,7 +91,7 @@ def build_run(experiment: Experiment) -> Run:
             nominal_robot.tension_max,
         )
         reference = reference_component(exp.trajectory, sim.duration, dt)
-        disturbance = disturbance_component(exp.disturbance, sim.duration, seeds[0])
+        disturbance = exp.disturbance.build(sim.duration, seeds[0])
     else:  # the spatial model: its allocator, 3-D path and 6-D wrench (cdprlab.models.spatial_model)
         constant = getattr(exp.controller, "jacobian", "constant") == "constant"
         alloc, reference, disturbance = _spatial_components(exp, model)
@@ -192,18 +192,18 @@ def _cable_info(result: Result, plant: Built) -> None:
 
 def _spatial_components(exp: Experiment, model) -> tuple[Any, Built, Built]:
     """Allocator, reference and disturbance of a spatial experiment (ConfigError on planar ones)."""
-    from cdprlab.spatial_paths import SpatialWrench, spatial_wrench_component
+    from cdprlab.spatial_paths import SpatialWrench
 
     exp.allocation.check_robot("spatial", exp.source)  # a spatial robot allocates the least 2-norm tensions
     dist: Any = exp.disturbance
     traj: Any = exp.trajectory
-    if not isinstance(dist, SpatialWrench):
-        if dist.type != "none":
-            raise ConfigError(exp.source, "disturbance.type", 'a spatial robot takes a 6-D wrench: type = "wrench"')
-        dist = None
+    check_disturbance(dist, "spatial", exp.source)
+    if "spatial" not in getattr(dist, "robots", ()):  # the planar section's "none"
+        dist = SpatialWrench()  # zero
     stops = fallback(exp.allocation.fallback).stops
     alloc = model.allocator(exp.robot, exp.allocation.margin, stops)
-    return alloc, reference_component(traj, exp.simulation.duration, exp.simulation.dt), spatial_wrench_component(dist)
+    sim = exp.simulation
+    return alloc, reference_component(traj, sim.duration, sim.dt), dist.build(sim.duration)
 
 
 def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:

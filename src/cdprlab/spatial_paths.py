@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numba import njit
@@ -67,6 +67,13 @@ class SpatialWrench:
     step_time: float = field(5.0, check="nonnegative", doc="time of the step (s)")
     step_value: Vec6 = field(ZERO6, doc="step size per axis (N, N m)")
 
+    robots: ClassVar[tuple[str, ...]] = ("spatial",)
+    step: ClassVar[str] = f"{__name__}:wrench6_step"
+
+    def build(self, duration: float, seed: Any = None) -> Built:
+        """The wrench as a loop component (role ``"wrench"``)."""
+        return spatial_wrench_component(self)
+
 
 def spatial_wrench_from_mapping(data: dict, source: str) -> SpatialWrench:
     """The ``[disturbance]`` table of type "wrench"."""
@@ -92,7 +99,7 @@ def spatial_wrench_component(dist: SpatialWrench | None) -> Built:
     """The wrench as a loop component (role ``"wrench"``); ``None`` is no disturbance (all zeros)."""
     d = dist or SpatialWrench()
     p = [*d.amplitude, *(2 * np.pi * np.asarray(d.frequency)), *d.phase, *d.step_value, d.step_time]
-    return Built({"wrench": f"{__name__}:wrench6_step"}, (np.array(p, float),))
+    return Built({"wrench": d.step}, (np.array(p, float),))
 
 
 def sample_wrench(dist: SpatialWrench, times) -> np.ndarray:

@@ -127,8 +127,8 @@ def closed_loop(n_steps, dt, substeps, record_every, y, bus, plant, integ, senso
 '''
 
 # modules whose source the compiled loop can reach (a change in any of them writes a new loop file)
-_KERNEL_MODULES = ("core", "models", "control", "fractional", "trajectory")
-_KERNEL_FILES: tuple[str, ...] = ("dynamics.py", "kinematics.py", "tension.py", "trajectory.py", "disturbance.py")
+_KERNEL_MODULES = ("core", "models", "control", "fractional", "trajectory", "disturbance")
+_KERNEL_FILES: tuple[str, ...] = ("dynamics.py", "kinematics.py", "tension.py")
 _KERNEL_FILES += ("jit.py", "allocation.py", "spatial_paths.py", "sensing.py", "sensors.py", "drives.py")
 _KERNEL_FILES += ("cables.py",)  # the cable plant's per-cable kernels (cdprlab.models.cable_plant)
 

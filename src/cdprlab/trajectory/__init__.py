@@ -34,7 +34,7 @@ from cdprlab.trajectory.point_to_point import PointToPoint
 from cdprlab.trajectory.quintic import Quintic
 
 #: type name -> path dataclass (the one registry of trajectories, planar and spatial)
-TRAJECTORIES: dict[str, type] = {
+TRAJECTORIES: dict[str, Any] = {
     "point": Point,
     "circle": Circle,
     "lemniscate": Lemniscate,
@@ -64,7 +64,7 @@ def trajectory_from_mapping(data: dict, source: str, base_dir: Path | None = Non
     kind = data.get("type", DEFAULT_TYPE)
     if not isinstance(kind, str) or kind not in TRAJECTORIES:
         raise ConfigError(source, "trajectory.type", f"unknown type {config.show(kind)} (known: {_known()})")
-    traj = config.build(TRAJECTORIES[kind], {**data, "type": kind}, source, "trajectory")
+    traj: Any = config.build(TRAJECTORIES[kind], {**data, "type": kind}, source, "trajectory")
     return traj.check(source, base_dir)
 
 
@@ -79,7 +79,7 @@ def check_robot(traj: Trajectory, robot_kind: str, source: str) -> None:
         )
 
 
-def describe(cls: type) -> dict[str, Any]:
+def describe(cls: Any) -> dict[str, Any]:
     """A path type's metadata: type, description, robots, smoothness, compiled step, TOML keys."""
     import dataclasses
 
