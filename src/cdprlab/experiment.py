@@ -20,15 +20,16 @@ from typing import Any
 
 import numpy as np
 
-from cdprlab import config
+from cdprlab import allocation_methods, config
+from cdprlab.allocation_methods import FALLBACKS, OBJECTIVES
 from cdprlab.config import field
 from cdprlab.control import CONTROLLERS, Controller
 from cdprlab.disturbance import Disturbance, disturbance_from_mapping
+from cdprlab.disturbance import check_robot as check_disturbance
 from cdprlab.drives import Drives
 from cdprlab.errors import ConfigError
 from cdprlab.robot import Robot, SpatialRobot, any_robot_from_mapping, resolve_robot, robot_from_mapping
 from cdprlab.sensors import Sensing
-from cdprlab.tension import FALLBACKS, METHODS
 from cdprlab.trajectory import Trajectory, trajectory_from_mapping
 
 Vec3 = tuple[float, float, float]
@@ -36,25 +37,22 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class Allocation:
-    """Positive-tension allocation of eqs. (21)-(27) (see cdprlab.tension)."""
+    """Positive-tension allocation of eqs. (21)-(27) (see cdprlab.tension, cdprlab.allocation_methods)."""
 
-    method: str = field("min-tension", doc="min-tension, centered or closed-form")
-    fallback: str = field("closest", doc="when no admissible internal force exists: closest, hold or stop")
+    method: str = field("min-tension", doc=f"the objective: {', '.join(OBJECTIVES)}")
+    fallback: str = field("closest", doc=f"when no admissible internal force exists: {', '.join(FALLBACKS)}")
     margin: float = field(4.0, check="nonnegative", doc="allocate for tensions >= t_min + margin (N)")
 
     def check(self, source: str) -> None:
-        if self.method not in METHODS:
-            raise ConfigError(
-                source,
-                "allocation.method",
-                f"unknown {self.method!r} (known: {', '.join(METHODS)})",
-            )
-        if self.fallback not in FALLBACKS:
-            raise ConfigError(
-                source,
-                "allocation.fallback",
-                f"unknown {self.fallback!r} (known: {', '.join(FALLBACKS)})",
-            )
+        """Both names must be registered (the message lists the registries)."""
+        allocation_methods.objective(self.method, source)
+        allocation_methods.fallback(self.fallback, source)
+
+    def check_robot(self, robot_kind: str, source: str) -> None:
+        """Both must exist for the robot's kind (a spatial robot allocates the least 2-norm tensions)."""
+        am = allocation_methods
+        am.check_robot(am.objective(self.method), robot_kind, source, "allocation.method")
+        am.check_robot(am.fallback(self.fallback), robot_kind, source, "allocation.fallback")
 
 
 @dataclass(frozen=True)
@@ -314,6 +312,10 @@ class Experiment:
             _check_start(exp)  # a new start pose (the old one was checked with this experiment)
         if touched & {"controller", "trajectory", "simulation"}:
             _check_hold(exp)
+        if "allocation" in touched:
+            exp.allocation.check_robot(getattr(exp.robot, "kind", "planar"), exp.source)
+        if "disturbance" in touched:
+            check_disturbance(exp.disturbance, getattr(exp.robot, "kind", "planar"), exp.source)
         return exp
 
 
@@ -458,6 +460,8 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     validate(true, source, "uncertainty")
     _check_start(exp)
     _check_hold(exp)
+    exp.allocation.check_robot(getattr(robot, "kind", "planar"), source)
+    check_disturbance(exp.disturbance, getattr(robot, "kind", "planar"), source)
     return exp
 
 
@@ -533,23 +537,13 @@ _SECTION_BUILDERS = {
 
 
 def _build_trajectory(data: dict[str, Any], source: str, base_dir: Path | None) -> Any:
-    """A planar path (cdprlab.trajectory) or a 3-D one (cdprlab.spatial_paths), by its type."""
-    from cdprlab.spatial_paths import SPATIAL_TRAJECTORIES, spatial_trajectory_from_mapping
-
-    table = dict(data.get("trajectory", {}))
-    if table.get("type") in SPATIAL_TRAJECTORIES:
-        return spatial_trajectory_from_mapping(table, source, base_dir)
-    return trajectory_from_mapping(table, source, base_dir)
+    """The path of [trajectory], by its type (cdprlab.trajectory.TRAJECTORIES, planar and spatial)."""
+    return trajectory_from_mapping(dict(data.get("trajectory", {})), source, base_dir)
 
 
 def _build_disturbance(data: dict[str, Any], source: str, base_dir: Path | None) -> Any:
-    """A planar disturbance (cdprlab.disturbance) or a 6-D wrench (type "wrench", cdprlab.spatial_paths)."""
-    from cdprlab.spatial_paths import spatial_wrench_from_mapping
-
-    table = dict(data.get("disturbance", {}))
-    if table.get("type") == "wrench":
-        return spatial_wrench_from_mapping(table, source)
-    return disturbance_from_mapping(table, source, base_dir)
+    """The disturbance of [disturbance], by its type (cdprlab.disturbance.DISTURBANCES)."""
+    return disturbance_from_mapping(dict(data.get("disturbance", {})), source, base_dir)
 
 
 def _build_section(section: str, data: dict[str, Any], source: str, base_dir: Path | None, n: int = 3) -> Any:
@@ -568,15 +562,12 @@ def _check_name(data: dict[str, Any], source: str) -> str:
 def start_pose(exp: Experiment) -> np.ndarray:
     """The platform's start pose: the path's first pose plus ``simulation.initial_offset``
     (planar: (dx, dy, dphi); spatial: (dx, dy, dz), the orientation starts on the path)."""
-    from cdprlab.trajectory import sample
+    from cdprlab.trajectory import check_robot, sample
 
-    if getattr(exp.robot, "kind", "planar") == "spatial":
+    kind = getattr(exp.robot, "kind", "planar")
+    check_robot(exp.trajectory, kind, exp.source)
+    if kind == "spatial":
         return _spatial_start(exp)
-    from cdprlab.spatial_paths import SPATIAL_TRAJECTORIES
-
-    if exp.trajectory.type in SPATIAL_TRAJECTORIES:
-        raise ConfigError(exp.source, "trajectory.type", f"{exp.trajectory.type!r} is a 3-D path; the robot is planar")
-
     return sample(exp.trajectory, [0.0])[0, :3] + np.asarray(exp.simulation.initial_offset)
 
 
@@ -600,16 +591,9 @@ def _check_hold(exp: Experiment) -> None:
 
 
 def _spatial_start(exp: Experiment) -> np.ndarray:
-    from cdprlab.spatial_paths import SPATIAL_TRAJECTORIES, sample_spatial
+    from cdprlab.trajectory import sample
 
-    if exp.trajectory.type not in SPATIAL_TRAJECTORIES:
-        raise ConfigError(
-            exp.source,
-            "trajectory.type",
-            f"{exp.trajectory.type!r} is a planar path; a spatial robot needs one of {', '.join(SPATIAL_TRAJECTORIES)}",
-        )
-    traj: Any = exp.trajectory
-    X0 = sample_spatial(traj, [0.0])[0, :7].copy()
+    X0 = sample(exp.trajectory, [0.0])[0, :7].copy()
     X0[:3] += np.asarray(exp.simulation.initial_offset)
     return X0
 

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numba import typeof
 
+from cdprlab.allocation_methods import fallback
 from cdprlab.control.base import model_jacobian
 from cdprlab.core.component import Built
 from cdprlab.core.integrators import RK4
@@ -49,7 +50,7 @@ from cdprlab.core.kernels import (
     STATUS_NAMES,
 )
 from cdprlab.core.loop import compiled_loop
-from cdprlab.disturbance import disturbance_component
+from cdprlab.disturbance import check_robot as check_disturbance
 from cdprlab.errors import ConfigError
 from cdprlab.experiment import Experiment, start_pose
 from cdprlab.models import model_for
@@ -90,7 +91,7 @@ def build_run(experiment: Experiment) -> Run:
             nominal_robot.tension_max,
         )
         reference = reference_component(exp.trajectory, sim.duration, dt)
-        disturbance = disturbance_component(exp.disturbance, sim.duration, seeds[0])
+        disturbance = exp.disturbance.build(sim.duration, seeds[0])
     else:  # the spatial model: its allocator, 3-D path and 6-D wrench (cdprlab.models.spatial_model)
         constant = getattr(exp.controller, "jacobian", "constant") == "constant"
         alloc, reference, disturbance = _spatial_components(exp, model)
@@ -191,20 +192,18 @@ def _cable_info(result: Result, plant: Built) -> None:
 
 def _spatial_components(exp: Experiment, model) -> tuple[Any, Built, Built]:
     """Allocator, reference and disturbance of a spatial experiment (ConfigError on planar ones)."""
-    from cdprlab.spatial_paths import SpatialWrench, spatial_reference_component, spatial_wrench_component
+    from cdprlab.spatial_paths import SpatialWrench
 
-    if exp.allocation.method != "min-tension":
-        raise ConfigError(
-            exp.source, "allocation.method", 'a spatial robot allocates the least-2-norm tensions: use "min-tension"'
-        )
+    exp.allocation.check_robot("spatial", exp.source)  # a spatial robot allocates the least 2-norm tensions
     dist: Any = exp.disturbance
     traj: Any = exp.trajectory
-    if not isinstance(dist, SpatialWrench):
-        if dist.type != "none":
-            raise ConfigError(exp.source, "disturbance.type", 'a spatial robot takes a 6-D wrench: type = "wrench"')
-        dist = None
-    alloc = model.allocator(exp.robot, exp.allocation.margin, exp.allocation.fallback == "stop")
-    return alloc, spatial_reference_component(traj, exp.simulation.dt), spatial_wrench_component(dist)
+    check_disturbance(dist, "spatial", exp.source)
+    if "spatial" not in getattr(dist, "robots", ()):  # the planar section's "none"
+        dist = SpatialWrench()  # zero
+    stops = fallback(exp.allocation.fallback).stops
+    alloc = model.allocator(exp.robot, exp.allocation.margin, stops)
+    sim = exp.simulation
+    return alloc, reference_component(traj, sim.duration, sim.dt), dist.build(sim.duration)
 
 
 def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
@@ -220,12 +219,7 @@ def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
         return Built(SENSOR, _sensor_arrays(sim, model, seeds[1]) + history, {"history": (3, 4, 5)})
     from cdprlab.trajectory import sample
 
-    if model.pose_size == 7:  # spatial paths sample through their own module (a reference row has 19 values)
-        from cdprlab.spatial_paths import sample_spatial
-
-        guess = sample_spatial(exp.trajectory, [0.0], sim.dt)[0, :7]  # type: ignore[arg-type]
-    else:
-        guess = sample(exp.trajectory, [0.0])[0, : model.pose_size]  # the controller believes it starts on the path
+    guess = sample(exp.trajectory, [0.0], sim.dt)[0, : model.pose_size]  # the controller believes it starts on the path
     return exp.sensing.build(exp.robot, exp.true_robot, X0, guess, sim.dt, sim.n_steps, seeds[2])
 
 
