@@ -25,6 +25,7 @@ from numba import njit
 
 from cdprlab.errors import ConfigError, KinematicsError, WorkspaceError
 from cdprlab.jit import NO_RUNTIME
+from cdprlab.models.spatial import jacobian_rate_kernel, quat_to_matrix
 
 __all__ = [
     "BAD_INPUT",
@@ -38,7 +39,15 @@ __all__ = [
     "CableData",
     "CatenaryConvergenceError",
     "CatenaryInfo",
+    "PULLEY_AUX",
+    "PULLEY_COLUMNS",
+    "PulleyKinematics",
     "PulleyState",
+    "pulley_geometry_kernel",
+    "pulley_jacobian_rate",
+    "pulley_kinematics",
+    "pulley_rate_kernel",
+    "pulley_table",
     "catenary_end_forces",
     "catenary_forces",
     "catenary_forces_kernel",
@@ -1534,6 +1543,199 @@ def swivel_pulley(position: Any, axis: Any, radius: Any, point: Any, reference: 
 def _pulley_loop(p, n, e1, r, B, E, u, gamma, beta, Lf, status):
     for i in range(p.shape[0]):
         gamma[i], beta[i], Lf[i], status[i] = swivel_pulley_kernel(p[i], n[i], e1[i], r[i], B[i], E[i], u[i])
+
+
+#: Columns of the pulley table the plant kernels take, (m, PULLEY_COLUMNS): unit axis n (3), the swivel
+#: angle's zero e1 (3, unit, normal to n), roller radius r (m).
+PULLEY_COLUMNS = 7
+#: Columns of the per-cable pulley scratch :func:`pulley_geometry_kernel` fills, (m, PULLEY_AUX): exit point
+#: (3, m), e_perp = n x e_gamma (3), k = r (1 - cos beta) / (rho L_free) (1/m, the swivel term of u'), swivel
+#: angle gamma (rad), wrap angle beta (rad), platform point B (3, m).
+PULLEY_AUX = 12
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def pulley_geometry_kernel(X, geom, pul, R, lengths, units, arms, J, free, aux):
+    """Cable geometry of a spatial robot whose cables leave swivel pulleys, at pose X (7,).
+
+    geom (m, 6): the swivel-axis points p_i (where the anchors are) and the platform points b_i;
+    pul (m, 7): the pulley table (:data:`PULLEY_COLUMNS`). Fills R(q) (3, 3), the total lengths
+    r beta + L_free (m, m), the unit vectors u from B towards the exit point (m, 3), the arms R b_i (m, 3),
+    J (m, 6) with rows -[u, (R b) x u] (L' = J X', the wrapped-length change cancelling the exit point's
+    motion: tested by finite differences), the free lengths (m) and ``aux`` (m, :data:`PULLEY_AUX`).
+    With r = 0 it is :func:`cdprlab.models.spatial.cable_geometry`. Returns the shortest free length,
+    or -1 when a platform point is inside or on its roller (the pose is not admissible).
+    """
+    quat_to_matrix(X[3:7], R)
+    shortest = np.inf
+    for i in range(geom.shape[0]):
+        bx, by, bz = geom[i, 3], geom[i, 4], geom[i, 5]
+        rbx = R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
+        rby = R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
+        rbz = R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
+        arms[i, 0] = rbx
+        arms[i, 1] = rby
+        arms[i, 2] = rbz
+        aux[i, 9] = X[0] + rbx
+        aux[i, 10] = X[1] + rby
+        aux[i, 11] = X[2] + rbz
+        r = pul[i, 6]
+        gamma, beta, Lf, status = swivel_pulley_kernel(
+            geom[i, 0:3], pul[i, 0:3], pul[i, 3:6], r, aux[i, 9:12], aux[i, 0:3], units[i]
+        )
+        if status != CONVERGED:
+            return -1.0
+        ux, uy, uz = units[i, 0], units[i, 1], units[i, 2]
+        lengths[i] = r * beta + Lf
+        free[i] = Lf
+        if Lf < shortest:
+            shortest = Lf
+        J[i, 0] = -ux
+        J[i, 1] = -uy
+        J[i, 2] = -uz
+        J[i, 3] = -(rby * uz - rbz * uy)
+        J[i, 4] = -(rbz * ux - rbx * uz)
+        J[i, 5] = -(rbx * uy - rby * ux)
+        # the roller plane's normal e_perp = n x e_gamma and the swivel's share of u' (pulley_rate_kernel)
+        n0, n1, n2 = pul[i, 0], pul[i, 1], pul[i, 2]
+        d0 = aux[i, 9] - geom[i, 0]
+        d1 = aux[i, 10] - geom[i, 1]
+        d2 = aux[i, 11] - geom[i, 2]
+        h = d0 * n0 + d1 * n1 + d2 * n2
+        q0 = d0 - h * n0
+        q1 = d1 - h * n1
+        q2 = d2 - h * n2
+        rho = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+        if rho > 0.0:
+            q0 /= rho
+            q1 /= rho
+            q2 /= rho
+            aux[i, 6] = r * (1.0 - math.cos(beta)) / (rho * Lf)
+        else:
+            aux[i, 6] = 0.0  # B on the swivel axis: the swivel angle is undefined (a measure-zero set)
+        aux[i, 3] = n1 * q2 - n2 * q1
+        aux[i, 4] = n2 * q0 - n0 * q2
+        aux[i, 5] = n0 * q1 - n1 * q0
+        aux[i, 7] = gamma
+        aux[i, 8] = beta
+    return shortest
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def pulley_rate_kernel(Xdot, free, units, arms, aux, Jdot):
+    """dJ/dt (m, 6) along the twist Xdot (6,) of a robot with swivel pulleys (after :func:`pulley_geometry_kernel`).
+
+    u = (E - B) / L_free with E the exit point. E moves along u as the wrap angle changes (that part
+    leaves u unchanged) and normal to the roller plane as the pulley swivels, at gamma' a_rho with
+    a_rho = r (1 - cos beta) and gamma' = (B' . e_perp) / rho, so
+    u' = (-(I - u u^T) B' + a_rho (B' . e_perp) e_perp / rho) / L_free: the point-anchor rate
+    (:func:`cdprlab.models.spatial.jacobian_rate_kernel` on the free length) plus the swivel term.
+    """
+    jacobian_rate_kernel(Xdot, free, units, arms, Jdot)
+    vx, vy, vz = Xdot[0], Xdot[1], Xdot[2]
+    wx, wy, wz = Xdot[3], Xdot[4], Xdot[5]
+    for i in range(free.shape[0]):
+        rbx, rby, rbz = arms[i, 0], arms[i, 1], arms[i, 2]
+        Bd0 = vx + wy * rbz - wz * rby
+        Bd1 = vy + wz * rbx - wx * rbz
+        Bd2 = vz + wx * rby - wy * rbx
+        e0, e1, e2 = aux[i, 3], aux[i, 4], aux[i, 5]
+        s = aux[i, 6] * (Bd0 * e0 + Bd1 * e1 + Bd2 * e2)
+        du0 = s * e0
+        du1 = s * e1
+        du2 = s * e2
+        Jdot[i, 0] -= du0
+        Jdot[i, 1] -= du1
+        Jdot[i, 2] -= du2
+        Jdot[i, 3] -= rby * du2 - rbz * du1
+        Jdot[i, 4] -= rbz * du0 - rbx * du2
+        Jdot[i, 5] -= rbx * du1 - rby * du0
+
+
+def pulley_table(radius: Any, axis: Any, source: str = "cdprlab.cables.pulley_table") -> np.ndarray:
+    """The (m, :data:`PULLEY_COLUMNS`) table of the plant kernels from per-cable radii (m,) (m) and unit axes (m, 3).
+
+    The swivel angle's zero e1 is :func:`swivel_pulley`'s default (base x, base y for an axis along x).
+    """
+    r = np.asarray(radius, dtype=np.float64)
+    ax = np.asarray(axis, dtype=np.float64)
+    _check("radius", r, lambda v: np.isfinite(v) & (v >= 0), "a finite radius >= 0 m", source)
+    n, e1 = _frame(np.broadcast_to(ax, (r.shape[0], 3)), None, source)
+    out = np.empty((r.shape[0], PULLEY_COLUMNS))
+    out[:, 0:3] = n
+    out[:, 3:6] = e1
+    out[:, 6] = r
+    return out
+
+
+class PulleyKinematics(NamedTuple):
+    """Kinematics of a robot whose cables leave swivel pulleys, at one pose (m cables)."""
+
+    lengths: np.ndarray  #: total lengths r beta + L_free from the swivel-axis points, (m,), m
+    free_lengths: np.ndarray  #: exit point to platform point, (m,), m
+    wrapped_lengths: np.ndarray  #: r beta, (m,), m
+    exit_points: np.ndarray  #: base frame, (m, 3), m
+    swivel_angles: np.ndarray  #: gamma, (m,), rad
+    wrap_angles: np.ndarray  #: beta, (m,), rad
+    unit_vectors: np.ndarray  #: from the platform point towards the exit point, (m, 3)
+    jacobian: np.ndarray  #: J (m, 6), L' = J X' for the twist (p', omega (base frame))
+
+
+def pulley_kinematics(geom: Any, table: Any, X: Any, source: str = "cdprlab.cables.pulley_kinematics") -> PulleyKinematics:
+    """Lengths, exit points, swivel angles and J of a spatial robot with swivel pulleys at pose X.
+
+    Parameters
+    ----------
+    geom : array_like, shape (m, 6)
+        Swivel-axis points p_i (m, base frame) and platform points b_i (m, platform frame).
+    table : array_like, shape (m, 7)
+        :func:`pulley_table`.
+    X : array_like, shape (7,)
+        Pose (x, y, z (m), qw, qx, qy, qz); the quaternion is normalised.
+
+    Returns
+    -------
+    PulleyKinematics
+
+    Raises
+    ------
+    WorkspaceError
+        A platform point inside its roller.
+    """
+    g = np.ascontiguousarray(geom, dtype=np.float64)
+    pul = np.ascontiguousarray(table, dtype=np.float64)
+    X_ = np.array(X, dtype=np.float64)
+    X_[3:7] /= np.linalg.norm(X_[3:7])
+    m = g.shape[0]
+    L, free, J = np.empty(m), np.empty(m), np.empty((m, 6))
+    units, arms, aux = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, PULLEY_AUX))
+    if pulley_geometry_kernel(X_, g, pul, np.empty((3, 3)), L, units, arms, J, free, aux) < 0:
+        raise WorkspaceError(f"{source}: a platform point is inside its pulley's roller at the pose {X_.tolist()}")
+    return PulleyKinematics(
+        lengths=L,
+        free_lengths=free,
+        wrapped_lengths=L - free,
+        exit_points=aux[:, 0:3].copy(),
+        swivel_angles=aux[:, 7].copy(),
+        wrap_angles=aux[:, 8].copy(),
+        unit_vectors=units,
+        jacobian=J,
+    )
+
+
+def pulley_jacobian_rate(geom: Any, table: Any, X: Any, Xdot: Any) -> np.ndarray:
+    """dJ/dt (m, 6) of a robot with swivel pulleys at pose X (7,) along the twist Xdot (6,) (:func:`pulley_rate_kernel`)."""
+    g = np.ascontiguousarray(geom, dtype=np.float64)
+    pul = np.ascontiguousarray(table, dtype=np.float64)
+    X_ = np.array(X, dtype=np.float64)
+    X_[3:7] /= np.linalg.norm(X_[3:7])
+    m = g.shape[0]
+    L, free, J, Jdot = np.empty(m), np.empty(m), np.empty((m, 6)), np.empty((m, 6))
+    units, arms, aux = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, PULLEY_AUX))
+    if pulley_geometry_kernel(X_, g, pul, np.empty((3, 3)), L, units, arms, J, free, aux) < 0:
+        raise WorkspaceError(f"cdprlab.cables.pulley_jacobian_rate: a platform point is inside its roller at {X_.tolist()}")
+    pulley_rate_kernel(np.ascontiguousarray(Xdot, dtype=np.float64), free, units, arms, aux, Jdot)
+    return Jdot
 
 
 # --------------------------------------------------------------------------------------------------

@@ -304,6 +304,82 @@ Pose7 = tuple[float, float, float, float, float, float, float]
 
 
 @dataclass(frozen=True)
+class Pulleys:
+    """Swivel pulleys at the anchors of a spatial robot (its ``[pulleys]`` table; docs/cables.md "Swivel pulleys").
+
+    The robot's ``anchors`` are then the points p_i on the swivel axes where the cable from the winch
+    meets the roller; the cable runs along ``axis`` there, wraps the roller of radius ``radius`` and
+    leaves it at a pose-dependent exit point towards the platform point (:func:`cdprlab.cables.swivel_pulley`).
+    """
+
+    radius: tuple[float, ...]  #: roller radius per cable (m), > 0
+    axis: tuple[Vec3, ...]  #: unit swivel axis per cable, base frame, the way the cable runs at p_i
+
+    def table(self) -> np.ndarray:
+        """The (m, 7) array of the plant kernels (:func:`cdprlab.cables.pulley_table`)."""
+        from cdprlab.cables import pulley_table
+
+        return pulley_table(self.radius, self.axis)
+
+
+PULLEY_KEYS = ("radius", "axis")
+
+
+def pulleys_from_mapping(data: Any, m: int, source: str, prefix: str = "pulleys") -> Pulleys:
+    """Validate a ``[pulleys]`` table for m cables: ``radius`` (m; one value or one per cable) and ``axis``
+    (a unit 3-vector or one per cable; default base z, (0, 0, 1)).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source`` and ``prefix.key``: an unknown or missing key, a radius <= 0, a zero or
+        non-unit axis, or the wrong number of entries.
+    """
+    import math
+
+    if not isinstance(data, dict):
+        raise ConfigError(source, prefix, f"expected a table, got {config.show(data)}")
+    for k in data:
+        if k not in PULLEY_KEYS:
+            raise ConfigError(source, f"{prefix}.{k}", f"unknown key (known keys: {', '.join(PULLEY_KEYS)})")
+    if "radius" not in data:
+        raise ConfigError(source, f"{prefix}.radius", "missing required key (the roller radius, m)")
+
+    def number(v: Any, key: str) -> float:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ConfigError(source, key, f"must be a finite number, got {config.show(v)}")
+        return float(v)
+
+    r = data["radius"]
+    key = f"{prefix}.radius"
+    radii = [number(v, f"{key}[{i}]") for i, v in enumerate(r)] if isinstance(r, list) else [number(r, key)] * m
+    if len(radii) != m:
+        raise ConfigError(source, key, f"needs one radius per cable ({m}) or a single value, got {len(radii)}")
+    for i, v in enumerate(radii):
+        if not v > 0:
+            raise ConfigError(source, key, f"cable {i}: the roller radius must be > 0 m, got {v!r}")
+    ax = data.get("axis", [0.0, 0.0, 1.0])
+    key = f"{prefix}.axis"
+    if not isinstance(ax, list) or not ax:
+        raise ConfigError(source, key, f"expected a 3-vector or one per cable, got {config.show(ax)}")
+    rows = ax if isinstance(ax[0], list) else [ax] * m
+    if len(rows) != m:
+        raise ConfigError(source, key, f"needs one axis per cable ({m}) or a single 3-vector, got {len(rows)}")
+    axes: list[Vec3] = []
+    for i, row in enumerate(rows):
+        if not isinstance(row, list) or len(row) != 3:
+            raise ConfigError(source, key, f"cable {i}: expected a 3-vector, got {config.show(row)}")
+        v = tuple(number(c, f"{key}[{i}]") for c in row)
+        norm = math.sqrt(sum(c * c for c in v))
+        if norm == 0.0:
+            raise ConfigError(source, key, f"cable {i}: the swivel axis must not be zero")
+        if abs(norm - 1.0) > 1e-6:
+            raise ConfigError(source, key, f"cable {i}: the swivel axis must be a unit vector, |n| = {norm:.9g}")
+        axes.append((v[0], v[1], v[2]))
+    return Pulleys(radius=tuple(radii), axis=tuple(axes))
+
+
+@dataclass(frozen=True)
 class SpatialRobot(DriveMixin):
     """A spatial cable robot with m >= 6 cables, pose X = (x, y, z, qw, qx, qy, qz), twist (v, omega).
 
@@ -340,6 +416,9 @@ class SpatialRobot(DriveMixin):
         None, doc="lowest admissible z of the platform points (m); default: lowest anchor (none if suspended)"
     )
     name: str = field("custom", doc="preset name or file stem")
+    pulleys: Pulleys | None = field(
+        None, doc="swivel pulleys at the anchors ([pulleys]: radius (m), axis); none: point anchors"
+    )
 
     # ----- sizes and packed arrays -----
     @property
@@ -384,7 +463,7 @@ class SpatialRobot(DriveMixin):
 
     # ----- kinematics -----
     def cable_lengths(self, X) -> np.ndarray:
-        """Cable lengths L_i = |a_i - p - R b_i|.
+        """Cable lengths L_i = |a_i - p - R b_i|; with pulleys the wrapped plus the free length r beta + L_free.
 
         Parameters
         ----------
@@ -396,18 +475,58 @@ class SpatialRobot(DriveMixin):
         array (m,)
             Lengths (m).
         """
+        if self.pulleys is not None:
+            return self.pulley_kinematics(X).lengths
         from cdprlab.models.spatial import cable_state
 
         return cable_state(self.geometry, X)[0]
 
     def unit_vectors(self, X) -> np.ndarray:
-        """Unit vectors u_i from the platform point to the anchor, shape (m, 3), at pose X (7,)."""
+        """Unit vectors u_i from the platform point to the anchor (with pulleys: to the exit point), (m, 3), at X (7,)."""
+        if self.pulleys is not None:
+            return self.pulley_kinematics(X).unit_vectors
         from cdprlab.models.spatial import cable_state
 
         return cable_state(self.geometry, X)[1]
 
+    def pulley_kinematics(self, X):
+        """The swivel pulleys at pose X (7,): lengths, exit points, swivel and wrap angles, J.
+
+        Returns
+        -------
+        cdprlab.cables.PulleyKinematics
+            Arrays (m,) or (m, 3) in m and rad (:func:`cdprlab.cables.pulley_kinematics`).
+
+        Raises
+        ------
+        ConfigError
+            The robot has no ``[pulleys]``.
+        WorkspaceError
+            A platform point inside its roller.
+        """
+        from cdprlab.cables import pulley_kinematics
+
+        if self.pulleys is None:
+            raise ConfigError(self.name, "pulleys", "this robot has no [pulleys] table")
+        return pulley_kinematics(self.geometry, self.pulleys.table(), X)
+
+    def exit_points(self, X) -> np.ndarray:
+        """Where each cable leaves its pulley's roller at pose X (7,), base frame (m), (m, 3); the anchors without pulleys."""
+        if self.pulleys is None:
+            return np.asarray(self.anchors, float).copy()
+        return self.pulley_kinematics(X).exit_points
+
+    def swivel_angles(self, X) -> np.ndarray:
+        """Swivel angle gamma_i (rad, (m,)) of each pulley at pose X (7,), from base x (base y for an axis along x)."""
+        return self.pulley_kinematics(X).swivel_angles
+
+    def point_anchor(self) -> SpatialRobot:
+        """This robot with its pulleys replaced by point anchors at the swivel-axis points (the controller's model)."""
+        return self if self.pulleys is None else dataclasses.replace(self, pulleys=None)
+
     def jacobian(self, X) -> np.ndarray:
-        """The Jacobian J with L' = J Xdot, row i = -[u_i^T, ((R b_i) x u_i)^T].
+        """The Jacobian J with L' = J Xdot, row i = -[u_i^T, ((R b_i) x u_i)^T] (with pulleys: u towards the exit
+        point, L the total length; the wrapped length's change cancels the exit point's motion).
 
         Parameters
         ----------
@@ -419,6 +538,8 @@ class SpatialRobot(DriveMixin):
         array (m, 6)
             J (dimensionless | m), for the twist Xdot = (p' (m/s), omega (rad/s) in the base frame).
         """
+        if self.pulleys is not None:
+            return self.pulley_kinematics(X).jacobian
         from cdprlab.models.spatial import cable_state
 
         return cable_state(self.geometry, X)[3]
@@ -438,12 +559,17 @@ class SpatialRobot(DriveMixin):
         array (m, 6)
             dJ/dt (1/s | m/s).
         """
+        if self.pulleys is not None:
+            from cdprlab.cables import pulley_jacobian_rate
+
+            return pulley_jacobian_rate(self.geometry, self.pulleys.table(), X, Xdot)
         from cdprlab.models.spatial import jacobian_rate
 
         return jacobian_rate(self.geometry, X, Xdot)
 
     def structure_matrix(self, X) -> np.ndarray:
-        """The structure (wrench) matrix A^T = -J^T, column i = [u_i; (R b_i) x u_i].
+        """The structure (wrench) matrix A^T = -J^T, column i = [u_i; (R b_i) x u_i] (u towards the exit point
+        with pulleys).
 
         Parameters
         ----------
@@ -568,7 +694,11 @@ class SpatialRobot(DriveMixin):
 
 def spatial_robot_from_mapping(data: dict[str, Any], source: str, prefix: str = "") -> SpatialRobot:
     """Build and validate a :class:`SpatialRobot` from a TOML mapping (raises ConfigError naming file and key)."""
-    robot = config.build(SpatialRobot, data, source, prefix)
+    table = data.get("pulleys")
+    robot = config.build(SpatialRobot, {k: v for k, v in data.items() if k != "pulleys"}, source, prefix)
+    if table is not None:
+        key = f"{prefix}.pulleys" if prefix else "pulleys"
+        robot = dataclasses.replace(robot, pulleys=pulleys_from_mapping(table, robot.cables, source, key))
     validate_spatial_robot(robot, source, prefix)
     return robot
 
@@ -618,7 +748,9 @@ def validate_spatial_robot(robot: SpatialRobot, source: str, prefix: str = "") -
                 raise ConfigError(
                     source, key("anchors"), f"cables {j} and {i} coincide (same anchor and same platform point)"
                 )
-    lengths = robot.cable_lengths(robot.home)
+    if robot.pulleys is not None:
+        _check_pulleys(robot, source, key("pulleys"))
+    lengths = robot.point_anchor().cable_lengths(robot.home)
     if lengths.min() <= 1e-9 * max(1.0, float(np.abs(anchors).max())):
         i = int(np.argmin(lengths))
         raise ConfigError(source, key("anchors"), f"anchor {i} coincides with its platform point at the home pose")
@@ -634,3 +766,25 @@ def validate_spatial_robot(robot: SpatialRobot, source: str, prefix: str = "") -
             f"the structure matrix at the home pose has rank {rank} < 6 (singular values {s.tolist()}): "
             "the cables cannot hold every direction of the platform",
         )
+
+
+def _check_pulleys(robot: SpatialRobot, source: str, key: str) -> None:
+    """The pulleys at the home pose: each platform point outside its roller and off its swivel axis."""
+    from cdprlab.cables import swivel_pulley
+
+    assert robot.pulleys is not None
+    p = np.asarray(robot.anchors, float)
+    n = np.asarray(robot.pulleys.axis, float)
+    r = np.asarray(robot.pulleys.radius, float)
+    B = robot.platform_points(robot.home)
+    d = B - p
+    rho = np.linalg.norm(d - np.sum(d * n, axis=1, keepdims=True) * n, axis=1)
+    h = np.sum(d * n, axis=1)
+    inside = (rho - r) ** 2 + h**2 <= r**2
+    for i in np.flatnonzero(inside | (rho <= 1e-9 * max(1.0, float(np.abs(p).max())))):
+        where = "inside its roller circle" if inside[i] else "on its swivel axis (the swivel angle is undefined)"
+        raise ConfigError(
+            source, f"{key}.radius" if inside[i] else f"{key}.axis",
+            f"cable {int(i)}: the platform point {B[i].tolist()} at the home pose is {where} (radius {r[i]} m)",
+        )  # fmt: skip
+    swivel_pulley(p, n, r, B)  # the compiled kernel agrees (raises WorkspaceError otherwise)

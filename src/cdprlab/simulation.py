@@ -78,6 +78,8 @@ def build_run(experiment: Experiment) -> Run:
     n, dt, steps = model.dof, sim.dt, sim.n_steps
     X0 = start_pose(exp)
     nominal_robot, true_robot = exp.robot, exp.true_robot
+    if getattr(nominal_robot, "pulleys", None) is not None:  # the controller's model ignores the pulleys
+        nominal_robot = nominal_robot.point_anchor()
     m = nominal_robot.cables
     seeds = np.random.SeedSequence(sim.seed).spawn(3)  # disturbance, measurement noise, encoder phases
     plant = _true_plant(exp, model, true_robot, X0)
@@ -164,12 +166,13 @@ def build_run(experiment: Experiment) -> Run:
 
 def _true_plant(exp: Experiment, model, true_robot, X0) -> Built:
     """The model's ideal-cable plant, or the cable plant of the experiment's [cables] (true plant only)."""
-    if exp.cables is None or exp.cables.ideal:
+    pulleys = getattr(true_robot, "pulleys", None) is not None  # ideal cables through pulleys: the rigid plant
+    if (exp.cables is None or exp.cables.ideal) and not pulleys:
         return model.plant(true_robot)
-    from cdprlab.models.cable_plant import build_cable_plant
+    from cdprlab.models.cable_plant import IDEAL, build_cable_plant
 
     margin = float(getattr(exp.controller, "margin", exp.allocation.margin))  # the first command's bounds
-    return build_cable_plant(true_robot, exp.cables, X0, exp.simulation, exp.source, margin=margin)
+    return build_cable_plant(true_robot, exp.cables or IDEAL, X0, exp.simulation, exp.source, margin=margin)
 
 
 def _cable_info(result: Result, plant: Built) -> None:
@@ -220,6 +223,9 @@ def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
         return Built(SENSOR, _sensor_arrays(sim, model, seeds[1]) + history, {"history": (3, 4, 5)})
     from cdprlab.trajectory import sample
 
+    if getattr(exp.true_robot, "pulleys", None) is not None:
+        problem = "encoders on a robot with [pulleys] are not modelled (they would read the wrapped length): use true-state"
+        raise ConfigError(exp.source, "sensing.type", problem)
     if model.pose_size == 7:  # spatial paths sample through their own module (a reference row has 19 values)
         from cdprlab.spatial_paths import sample_spatial
 

@@ -50,6 +50,8 @@ from cdprlab.models.spatial import (
     COULOMB_SCALE,
     RADIUS,
     cable_geometry,
+    equivalent_bias,
+    equivalent_mass,
     quat_to_matrix,
     rigid_body,
     solve_spd,
@@ -179,8 +181,31 @@ def settings_from_mapping(data: Mapping[str, Any] | None, source: str, prefix: s
 #  4 R (3, 3), 5 lengths (m), 6 units (m, 3), 7 arms (m, 3), 8 J (m, 6), 9 Mp (6, 6), 10 bias (6),
 #  11 rhs (6), 12 Lw (6, 6), 13 tau (m), 14 slack (m), 15 box (6), 16 slack start (m), 17 log (K, 3),
 #  18 up (3), 19 points (m, 3), 20 L0 (m), 21 H (m), 22 V (m), 23 f_platform (m, 3), 24 scratch (3), 25 wrench (6),
-#  26 anchors (m, 3)
-O_LOCK, O_H, O_STEPS, O_LOGGED, O_DROPPED, O_FAILED = range(6)
+#  26 anchors (m, 3) (the exit points with pulleys), 27 pulley table (m, 7) ((0, 7): point anchors),
+#  28 free lengths (m), 29 pulley scratch (m, cables.PULLEY_AUX), 30 wrapped arcs' unstrained lengths (m),
+#  31 the free spans' unstrained lengths (m)
+O_LOCK, O_H, O_STEPS, O_LOGGED, O_DROPPED, O_FAILED, O_PULLEY = range(7)
+#: divergence reason of a platform point that entered its pulley's roller (DIVERGENCE_REASONS: left the frame)
+REASON_PULLEY = 2
+
+
+@njit(**JIT)
+def _geometry(y, plant):
+    """R, lengths, u, arms, J at the stage state: point anchors, or the exit points of the swivel pulleys.
+
+    Returns False (and flags opts[O_PULLEY]) when a platform point is inside its roller.
+    """
+    pul = plant[27]
+    if pul.shape[0] == 0:
+        cable_geometry(y[0:7], plant[0], plant[4], plant[5], plant[6], plant[7], plant[8])
+        return True
+    got = cb.pulley_geometry_kernel(
+        y[0:7], plant[0], pul, plant[4], plant[5], plant[6], plant[7], plant[8], plant[28], plant[29]
+    )
+    if got < 0.0:
+        plant[3][O_PULLEY] = 1.0
+        return False
+    return True
 
 
 @njit(**JIT)
@@ -227,7 +252,10 @@ def elastic_rhs(y, u, w, plant, dy):
     R, L, units, arms, J = plant[4], plant[5], plant[6], plant[7], plant[8]
     tau, slack, wrench = plant[13], plant[14], plant[25]
     m = geom.shape[0]
-    cable_geometry(y[0:7], geom, R, L, units, arms, J)
+    if not _geometry(y, plant):
+        for k in range(dy.shape[0]):
+            dy[k] = np.nan
+        return -1.0
     r = dyn[RADIUS]
     for a in range(6):
         wrench[a] = 0.0
@@ -251,16 +279,49 @@ def catenary_rhs(y, u, w, plant, dy):
     tau, slack, up, points, L0 = plant[13], plant[14], plant[18], plant[19], plant[20]
     H, V, fp, scratch, wrench = plant[21], plant[22], plant[23], plant[24], plant[25]
     m = geom.shape[0]
-    cable_geometry(y[0:7], geom, R, L, units, arms, J)
+    if not _geometry(y, plant):
+        for k in range(dy.shape[0]):
+            dy[k] = np.nan
+        return -1.0
     r = dyn[RADIUS]
+    pul, aux, wrap = plant[27], plant[29], plant[30]
     for i in range(m):
         L0[i] = cab[2, i] + r * y[13 + i]
         for k in range(3):
             points[i, k] = y[k] + arms[i, k]
-    got = cb.catenary_wrench_kernel(
-        plant[26], points, y[0:3], up, L0, cab[0], cab[3], H, V, cb.NEWTON_TOL, cb.NEWTON_MAX_ITER,
-        cb.SLACK_TENSION, fp, scratch, wrench,
-    )  # fmt: skip
+    got = 0
+    if pul.shape[0] == 0:
+        got = cb.catenary_wrench_kernel(
+            plant[26], points, y[0:3], up, L0, cab[0], cab[3], H, V, cb.NEWTON_TOL, cb.NEWTON_MAX_ITER,
+            cb.SLACK_TENSION, fp, scratch, wrench,
+        )  # fmt: skip
+    else:
+        # the free span from the exit point; the wrapped arc r beta is strained by the tension at the exit
+        # point, so the span's unstrained length is L0 - r beta / (1 + T_E / EA): a fixed point in T_E,
+        # iterated from the last solution (contraction ~ r beta / L0; warm-started Newton)
+        anchors = plant[26]
+        for i in range(m):
+            for k in range(3):
+                anchors[i, k] = aux[i, k]
+        for _ in range(8):
+            change = 0.0
+            for i in range(m):
+                Tn = 0.0
+                if H[i] > 0.0:
+                    Vb = V[i] + cab[3, i] * (L0[i] - wrap[i])
+                    Tn = np.sqrt(H[i] * H[i] + Vb * Vb)
+                share = pul[i, 6] * aux[i, 8] / (1.0 + Tn / cab[0, i])
+                change = max(change, abs(share - wrap[i]))
+                wrap[i] = share
+                plant[31][i] = L0[i] - share  # the span's unstrained length
+            got = cb.catenary_wrench_kernel(
+                anchors, points, y[0:3], up, plant[31], cab[0], cab[3], H, V, cb.NEWTON_TOL, cb.NEWTON_MAX_ITER,
+                cb.SLACK_TENSION, fp, scratch, wrench,
+            )  # fmt: skip
+            if got < 0 or change <= 1e-13 * L0[0]:
+                break
+        for i in range(m):
+            L0[i] = plant[31][i]  # the drum sees the span's anchor end (L0 is rebuilt from the drums each call)
     if got < 0:
         opts[O_FAILED] = -got
         for k in range(dy.shape[0]):
@@ -314,9 +375,12 @@ def cable_tensions(y, dy, u, plant, tau_out):
 
 @njit(**JIT)
 def cable_check(y, det, plant):
-    """0, or why the run diverged: non-finite state (1), origin outside the frame (2), M_p (3), catenary (4)."""
+    """0, or why the run diverged: non-finite state (1), origin outside the frame or a platform point in its
+    pulley's roller (2), M_p (3), catenary (4)."""
     if plant[3][O_FAILED] > 0.0:
         return REASON_CATENARY
+    if plant[3][O_PULLEY] > 0.0:
+        return REASON_PULLEY
     return state_check(y, det, plant[15])
 
 
@@ -347,6 +411,80 @@ def hefty_rhs(y, u, w, plant, dy):
         wt[4] += rb2 * f0 - rb0 * f2
         wt[5] += rb0 * f1 - rb1 * f0
     return _ideal_rhs(y, u, wt, geom, dyn, dy, plant[2], plant[3])
+
+
+# rigid (ideal or hefty) plant through swivel pulleys: the hefty tuple (0-10) then 11 pulley table (m, 7),
+# 12 lengths (m), 13 units (m, 3), 14 arms (m, 3), 15 free lengths (m), 16 pulley scratch (m, PULLEY_AUX),
+# 17 Jdot (m, 6), 18 Mp (6, 6), 19 bias (6), 20 Meq (6, 6), 21 heq (6), 22 qbias (m), 23 rhs (6), 24 Lw (6, 6),
+# 25 flag (1): a platform point entered its roller
+
+
+@njit(**JIT)
+def rigid_pulley_rhs(y, u, w, plant, dy):
+    """The rigid-cable plant (eq. 13 drums, L = r beta + L_free through the swivel pulleys) with half of each free
+    span's weight w L_free / 2 at its platform point (w = 0: the ideal plant with pulleys).
+
+    The composition of :func:`cdprlab.models.spatial.plant_derivative_kernel` with the pulley geometry
+    (:func:`cdprlab.cables.pulley_geometry_kernel`, :func:`cdprlab.cables.pulley_rate_kernel`); stores J and
+    the rates (L', dJ/dt X') for :func:`cdprlab.models.spatial_model.plant_tensions`.
+    """
+    geom, dyn, J, rates, up, wl, wt, R = plant[0], plant[1], plant[2], plant[3], plant[7], plant[8], plant[9], plant[10]
+    pul, L, units, arms, free, aux, Jdot = plant[11], plant[12], plant[13], plant[14], plant[15], plant[16], plant[17]
+    Mp, bias, Meq, heq, qbias, rhs, Lw = plant[18], plant[19], plant[20], plant[21], plant[22], plant[23], plant[24]
+    if cb.pulley_geometry_kernel(y[0:7], geom, pul, R, L, units, arms, J, free, aux) < 0.0:
+        plant[25][0] = 1.0
+        for k in range(dy.shape[0]):
+            dy[k] = np.nan
+        return -1.0
+    Xdot = y[7:13]
+    cb.pulley_rate_kernel(Xdot, free, units, arms, aux, Jdot)
+    for a in range(6):
+        wt[a] = w[a]
+    for i in range(geom.shape[0]):
+        half = -0.5 * wl[i] * free[i]  # along up: downwards
+        f0, f1, f2 = half * up[0], half * up[1], half * up[2]
+        rb0, rb1, rb2 = arms[i, 0], arms[i, 1], arms[i, 2]
+        wt[0] += f0
+        wt[1] += f1
+        wt[2] += f2
+        wt[3] += rb1 * f2 - rb2 * f1
+        wt[4] += rb2 * f0 - rb0 * f2
+        wt[5] += rb0 * f1 - rb1 * f0
+    rigid_body(R, y[10:13], dyn, Mp, bias)
+    equivalent_mass(J, Mp, dyn, Meq)
+    equivalent_bias(Xdot, J, Jdot, bias, wt, dyn, heq, qbias)
+    for a in range(6):
+        s = 0.0
+        for i in range(geom.shape[0]):
+            s += J[i, a] * u[i]
+        rhs[a] = s - heq[a]
+    pivot = solve_spd(Meq, rhs, dy[7:13], Lw)
+    for i in range(geom.shape[0]):
+        Ld = 0.0
+        Jdx = 0.0
+        for a in range(6):
+            Ld += J[i, a] * Xdot[a]
+            Jdx += Jdot[i, a] * Xdot[a]
+        rates[i, 0] = Ld
+        rates[i, 1] = Jdx
+    dy[0] = y[7]
+    dy[1] = y[8]
+    dy[2] = y[9]
+    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+    wx, wy, wz = y[10], y[11], y[12]
+    dy[3] = 0.5 * (-wx * qx - wy * qy - wz * qz)
+    dy[4] = 0.5 * (wx * qw + wy * qz - wz * qy)
+    dy[5] = 0.5 * (wy * qw + wz * qx - wx * qz)
+    dy[6] = 0.5 * (wz * qw + wx * qy - wy * qx)
+    return pivot
+
+
+@njit(**JIT)
+def rigid_pulley_check(y, det, plant):
+    """0, or why the run diverged: the spatial plant's reasons, 2 when a platform point entered its roller."""
+    if plant[25][0] > 0.0:
+        return REASON_PULLEY
+    return state_check(y, det, plant[6])
 
 
 # --------------------------------------------------------------------------------------------------
@@ -390,7 +528,12 @@ def cable_frequencies(robot, X0, tau0: np.ndarray, EA: float, L0: np.ndarray, lo
     from cdprlab.models.spatial import cable_state, platform_terms
 
     geom, dyn = robot.packed()
-    lengths, units, _, J = cable_state(geom, X0)
+    if getattr(robot, "pulleys", None) is not None:
+        # through pulleys: the axial stiffness along the exit points' J, the geometric one of the free spans
+        pk = robot.pulley_kinematics(X0)
+        lengths, units, J = pk.free_lengths, pk.unit_vectors, pk.jacobian
+    else:
+        lengths, units, _, J = cable_state(geom, X0)
     W = -J.T
     m = robot.cables
     k = EA / np.asarray(L0, float)
@@ -450,6 +593,26 @@ def build_cable_plant(
     y_ideal = np.concatenate([X0, np.zeros(6)])
     box = _box(robot)
     info: dict[str, Any] = {"cable_model": settings.model, "tensions0": tau0}
+    pulleys = getattr(robot, "pulleys", None)
+    pul = np.empty((0, cb.PULLEY_COLUMNS)) if pulleys is None else pulleys.table()
+    if settings.model == "ideal" and pulleys is None:
+        raise ConfigError(source, "cables.model", "the ideal cables of a robot without pulleys are the model's own plant")
+    if settings.model in ("hefty", "ideal") and pulleys is not None:
+        wl = wl if settings.model == "hefty" else np.zeros(m)
+        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
+        data = data + (up, wl, np.empty(6), np.empty((3, 3)), pul, np.empty(m), np.empty((m, 3)), np.empty((m, 3)))
+        data = data + (np.empty(m), np.empty((m, cb.PULLEY_AUX)), np.empty((m, 6)), np.empty((6, 6)), np.empty(6))
+        data = data + (np.empty((6, 6)), np.empty(6), np.empty(m), np.empty(6), np.empty((6, 6)), np.zeros(1))
+        steps = {
+            "plant_rhs": f"{__name__}:rigid_pulley_rhs",
+            "plant_tensions": "cdprlab.models.spatial_model:plant_tensions",
+            "plant_check": f"{__name__}:rigid_pulley_check",
+            "plant_post": "cdprlab.models.spatial_model:renormalize",
+            "pose_error": "cdprlab.models.spatial_model:pose_error",
+            "state_error": "cdprlab.models.spatial_model:state_error",
+        }
+        info.update(state_size=13, initial_state=y_ideal, cables=m, pulleys=True)
+        return Built(steps, data, info)
     if settings.model == "hefty":
         data: tuple[Any, ...] = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
         data = data + (up, wl, np.empty(6), np.empty((3, 3)))
@@ -472,10 +635,17 @@ def build_cable_plant(
     EA = float(settings.EA)
     if settings.model == "elastic":
         L0 = lengths / (1.0 + tau0 / EA)  # EA (L - L0) / L0 = tau0
-    else:
+    elif pulleys is None:
         B = robot.platform_points(X0)
         a = np.asarray(robot.anchors, float)
         L0, _ = cb.sag_compensated_lengths(a, B, tau0, np.full(m, EA), wl, up)
+    else:
+        # the free span from the exit point, plus the wrapped arc strained by the span's anchor-end tension
+        B = robot.platform_points(X0)
+        pk = robot.pulley_kinematics(X0)
+        span, fp = cb.sag_compensated_lengths(pk.exit_points, B, tau0, np.full(m, EA), wl, up)
+        T_exit = np.linalg.norm(fp + (wl * span)[:, None] * up, axis=1)
+        L0 = span + pk.wrapped_lengths / (1.0 + T_exit / EA)
     omega = cable_frequencies(robot, X0, tau0, EA, L0, lock=lock_drums)
     hmax = cb.rk4_max_step(float(omega.max()))
     info.update(cable_omega=omega, rk4_max_step=hmax)
@@ -485,12 +655,13 @@ def build_cable_plant(
     cab[1] = settings.damping
     cab[2] = L0
     cab[3] = wl
-    opts = np.array([1.0 if lock_drums else 0.0, sim.dt / sim.substeps, 0.0, 0.0, 0.0, 0.0])
+    opts = np.array([1.0 if lock_drums else 0.0, sim.dt / sim.substeps, 0.0, 0.0, 0.0, 0.0, 0.0])
     data = (
         geom, dynp, cab, opts, np.empty((3, 3)), np.empty(m), np.empty((m, 3)), np.empty((m, 3)),
         np.empty((m, 6)), np.empty((6, 6)), np.empty(6), np.empty(6), np.empty((6, 6)), np.zeros(m), np.zeros(m),
         box, np.full(m, -1.0), np.zeros((SLACK_LOG, 3)), up, np.empty((m, 3)), L0.copy(), np.full(m, -1.0),
         np.zeros(m), np.empty((m, 3)), np.empty(3), np.zeros(6), np.ascontiguousarray(geom[:, 0:3]),
+        pul, np.empty(m), np.empty((m, cb.PULLEY_AUX)), np.zeros(m), np.empty(m),
     )  # fmt: skip
     rhs = "elastic_rhs" if settings.model == "elastic" else "catenary_rhs"
     steps = {
@@ -534,12 +705,15 @@ def plant_derivative(built: Built, y, u, wrench=None) -> tuple[np.ndarray, np.nd
     u = np.ascontiguousarray(u, dtype=float)
     w = np.zeros(6) if wrench is None else np.ascontiguousarray(wrench, dtype=float)
     dy = np.empty_like(y)
-    rhs = {"elastic_rhs": elastic_rhs, "catenary_rhs": catenary_rhs, "hefty_rhs": hefty_rhs}
+    rhs = {
+        "elastic_rhs": elastic_rhs, "catenary_rhs": catenary_rhs, "hefty_rhs": hefty_rhs,
+        "rigid_pulley_rhs": rigid_pulley_rhs,
+    }  # fmt: skip
     name = built.steps["plant_rhs"].partition(":")[2]
     det = rhs[name](y, u, w, built.data, dy)
     if not det > 0:
         raise ValueError("the plant's right-hand side is not regular at this state")
-    if name == "hefty_rhs":
+    if name in ("hefty_rhs", "rigid_pulley_rhs"):
         from cdprlab.models.spatial_model import plant_tensions
 
         tau = np.empty(u.shape[0])
