@@ -198,6 +198,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
         _row(group, "Newton iterations per solve, warm: mean", float(it_warm.mean()), "iterations", what),
         _row(group, "Newton iterations per solve, warm: max", float(it_warm.max()), "iterations", what),
         *loop_rows(quick),
+        *pulley_rows(quick),
     ]
 
 
@@ -239,6 +240,20 @@ def loop_rows(quick: bool) -> list[dict[str, Any]]:
             ratio.update(target=f"<= {CATENARY_TARGET:g}", meets=bool(t_real / t_ideal <= CATENARY_TARGET))
         rows.append(ratio)
     return rows
+
+
+def pulley_rows(quick: bool) -> list[dict[str, Any]]:
+    """Per control step: the elastic plant through swivel pulleys (ipanema3-pulleys) against the same plant
+    with point anchors (ipanema3-elastic), and their ratio."""
+    repeats = 3 if quick else 7
+    duration = 2.0 if quick else None
+    t_p = loop_costs("ipanema3-pulleys", repeats, duration)
+    t_e = loop_costs("ipanema3-elastic", repeats, duration)
+    note = f"median of {repeats} runs, loop alone"
+    return [
+        _row("cables", "ipanema3-pulleys (elastic, swivel pulleys) per control step", t_p, "us", note),
+        _row("cables", "ipanema3-pulleys / ipanema3-elastic (point anchors) per control step", t_p / t_e, "x", ""),
+    ]
 
 
 def _row(group: str, name: str, value: float, unit: str, note: str) -> dict[str, Any]:
