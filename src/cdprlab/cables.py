@@ -1681,7 +1681,9 @@ class PulleyKinematics(NamedTuple):
     jacobian: np.ndarray  #: J (m, 6), L' = J X' for the twist (p', omega (base frame))
 
 
-def pulley_kinematics(geom: Any, table: Any, X: Any, source: str = "cdprlab.cables.pulley_kinematics") -> PulleyKinematics:
+def pulley_kinematics(
+    geom: Any, table: Any, X: Any, source: str = "cdprlab.cables.pulley_kinematics"
+) -> PulleyKinematics:
     """Lengths, exit points, swivel angles and J of a spatial robot with swivel pulleys at pose X.
 
     Parameters
@@ -1724,7 +1726,11 @@ def pulley_kinematics(geom: Any, table: Any, X: Any, source: str = "cdprlab.cabl
 
 
 def pulley_jacobian_rate(geom: Any, table: Any, X: Any, Xdot: Any) -> np.ndarray:
-    """dJ/dt (m, 6) of a robot with swivel pulleys at pose X (7,) along the twist Xdot (6,) (:func:`pulley_rate_kernel`)."""
+    """dJ/dt (m, 6) of a robot with swivel pulleys at pose X (7,) along the twist Xdot (6,).
+
+    :func:`pulley_rate_kernel` after :func:`pulley_geometry_kernel`; WorkspaceError when a platform point is in its
+    roller.
+    """
     g = np.ascontiguousarray(geom, dtype=np.float64)
     pul = np.ascontiguousarray(table, dtype=np.float64)
     X_ = np.array(X, dtype=np.float64)
@@ -1733,7 +1739,8 @@ def pulley_jacobian_rate(geom: Any, table: Any, X: Any, Xdot: Any) -> np.ndarray
     L, free, J, Jdot = np.empty(m), np.empty(m), np.empty((m, 6)), np.empty((m, 6))
     units, arms, aux = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, PULLEY_AUX))
     if pulley_geometry_kernel(X_, g, pul, np.empty((3, 3)), L, units, arms, J, free, aux) < 0:
-        raise WorkspaceError(f"cdprlab.cables.pulley_jacobian_rate: a platform point is inside its roller at {X_.tolist()}")
+        src = "cdprlab.cables.pulley_jacobian_rate"
+        raise WorkspaceError(f"{src}: a platform point is inside its roller at {X_.tolist()}")
     pulley_rate_kernel(np.ascontiguousarray(Xdot, dtype=np.float64), free, units, arms, aux, Jdot)
     return Jdot
 

@@ -369,13 +369,13 @@ def pulleys_from_mapping(data: Any, m: int, source: str, prefix: str = "pulleys"
     for i, row in enumerate(rows):
         if not isinstance(row, list) or len(row) != 3:
             raise ConfigError(source, key, f"cable {i}: expected a 3-vector, got {config.show(row)}")
-        v = tuple(number(c, f"{key}[{i}]") for c in row)
-        norm = math.sqrt(sum(c * c for c in v))
+        vec = tuple(number(c, f"{key}[{i}]") for c in row)
+        norm = math.sqrt(sum(c * c for c in vec))
         if norm == 0.0:
             raise ConfigError(source, key, f"cable {i}: the swivel axis must not be zero")
         if abs(norm - 1.0) > 1e-6:
             raise ConfigError(source, key, f"cable {i}: the swivel axis must be a unit vector, |n| = {norm:.9g}")
-        axes.append((v[0], v[1], v[2]))
+        axes.append((vec[0], vec[1], vec[2]))
     return Pulleys(radius=tuple(radii), axis=tuple(axes))
 
 
@@ -482,7 +482,7 @@ class SpatialRobot(DriveMixin):
         return cable_state(self.geometry, X)[0]
 
     def unit_vectors(self, X) -> np.ndarray:
-        """Unit vectors u_i from the platform point to the anchor (with pulleys: to the exit point), (m, 3), at X (7,)."""
+        """Unit vectors u_i from the platform point to the anchor (with pulleys: to the exit point), (m, 3), at X."""
         if self.pulleys is not None:
             return self.pulley_kinematics(X).unit_vectors
         from cdprlab.models.spatial import cable_state
@@ -511,7 +511,7 @@ class SpatialRobot(DriveMixin):
         return pulley_kinematics(self.geometry, self.pulleys.table(), X)
 
     def exit_points(self, X) -> np.ndarray:
-        """Where each cable leaves its pulley's roller at pose X (7,), base frame (m), (m, 3); the anchors without pulleys."""
+        """Where each cable leaves its pulley's roller at pose X (7,), base frame (m), (m, 3); else the anchors."""
         if self.pulleys is None:
             return np.asarray(self.anchors, float).copy()
         return self.pulley_kinematics(X).exit_points

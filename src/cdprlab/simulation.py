@@ -224,7 +224,7 @@ def _sensor(exp: Experiment, model, X0: np.ndarray, seeds) -> Built:
     from cdprlab.trajectory import sample
 
     if getattr(exp.true_robot, "pulleys", None) is not None:
-        problem = "encoders on a robot with [pulleys] are not modelled (they would read the wrapped length): use true-state"
+        problem = "encoders on a robot with [pulleys] are not modelled (they read the wrapped length): use true-state"
         raise ConfigError(exp.source, "sensing.type", problem)
     if model.pose_size == 7:  # spatial paths sample through their own module (a reference row has 19 values)
         from cdprlab.spatial_paths import sample_spatial

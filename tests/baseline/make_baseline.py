@@ -129,7 +129,9 @@ VARIANTS: dict[str, tuple[str, dict, int]] = {
 # presets on parts the code of 92505f9 did not have ([sensing] encoders, [drives], [cables] real-cable
 # true plants): saved from the merge that introduced them (2026-12-16), so later changes are checked
 # too; tests/test_reference_loop.py covers the rest of the encoder presets with those sections ideal
-LATER_BASELINE = {"paper-case2-encoders", "ipanema3-helix-encoders", "ipanema3-elastic", "cogiro-sag", "ipanema3-pulleys"}
+LATER_BASELINE = {
+    "paper-case2-encoders", "ipanema3-helix-encoders", "ipanema3-elastic", "cogiro-sag", "ipanema3-pulleys",
+}  # fmt: skip
 
 
 def cases() -> dict[str, tuple[str, dict, int]]:

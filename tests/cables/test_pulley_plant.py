@@ -64,8 +64,10 @@ def test_energy_conserved_with_pulleys_locked_drums_and_no_damping():
     def energy_point(y):
         X = y[:7] / np.r_[1.0, 1.0, 1.0, np.full(4, np.linalg.norm(y[3:7]))]
         e = point.cable_lengths(X) - (robot.cable_lengths(X) - np.maximum(robot.cable_lengths(X) - L0, 0.0))
-        return energy(y) - np.sum(EA / (2 * L0) * np.maximum(robot.cable_lengths(X) - L0, 0.0) ** 2) + np.sum(
-            EA / (2 * L0) * np.maximum(e, 0.0) ** 2
+        return (
+            energy(y)
+            - np.sum(EA / (2 * L0) * np.maximum(robot.cable_lengths(X) - L0, 0.0) ** 2)
+            + np.sum(EA / (2 * L0) * np.maximum(e, 0.0) ** 2)
         )
 
     assert abs(energy_point(sol.y[:, -1]) - energy_point(y0)) > 1e-4 * kin

@@ -249,7 +249,7 @@ def elastic_rhs(y, u, w, plant, dy):
     """dy/dt (13 + 2 m) of platform, drums and unilateral Kelvin-Voigt cables; returns the smallest
     Cholesky pivot of M_p (> 0 while the model is regular)."""
     geom, dyn, cab = plant[0], plant[1], plant[2]
-    R, L, units, arms, J = plant[4], plant[5], plant[6], plant[7], plant[8]
+    L, J = plant[5], plant[8]
     tau, slack, wrench = plant[13], plant[14], plant[25]
     m = geom.shape[0]
     if not _geometry(y, plant):
@@ -275,7 +275,7 @@ def elastic_rhs(y, u, w, plant, dy):
 def catenary_rhs(y, u, w, plant, dy):
     """dy/dt (13 + 2 m) of platform, drums and elastic catenaries (wrench from the end forces)."""
     geom, dyn, cab, opts = plant[0], plant[1], plant[2], plant[3]
-    R, L, units, arms, J = plant[4], plant[5], plant[6], plant[7], plant[8]
+    arms, J = plant[7], plant[8]
     tau, slack, up, points, L0 = plant[13], plant[14], plant[18], plant[19], plant[20]
     H, V, fp, scratch, wrench = plant[21], plant[22], plant[23], plant[24], plant[25]
     m = geom.shape[0]
@@ -596,10 +596,11 @@ def build_cable_plant(
     pulleys = getattr(robot, "pulleys", None)
     pul = np.empty((0, cb.PULLEY_COLUMNS)) if pulleys is None else pulleys.table()
     if settings.model == "ideal" and pulleys is None:
-        raise ConfigError(source, "cables.model", "the ideal cables of a robot without pulleys are the model's own plant")
+        problem = "the ideal cables of a robot without pulleys are the model's own plant"
+        raise ConfigError(source, "cables.model", problem)
     if settings.model in ("hefty", "ideal") and pulleys is not None:
         wl = wl if settings.model == "hefty" else np.zeros(m)
-        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
+        data: tuple[Any, ...] = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
         data = data + (up, wl, np.empty(6), np.empty((3, 3)), pul, np.empty(m), np.empty((m, 3)), np.empty((m, 3)))
         data = data + (np.empty(m), np.empty((m, cb.PULLEY_AUX)), np.empty((m, 6)), np.empty((6, 6)), np.empty(6))
         data = data + (np.empty((6, 6)), np.empty(6), np.empty(m), np.empty(6), np.empty((6, 6)), np.zeros(1))
@@ -614,7 +615,7 @@ def build_cable_plant(
         info.update(state_size=13, initial_state=y_ideal, cables=m, pulleys=True)
         return Built(steps, data, info)
     if settings.model == "hefty":
-        data: tuple[Any, ...] = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
+        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
         data = data + (up, wl, np.empty(6), np.empty((3, 3)))
         steps = {
             "plant_rhs": f"{__name__}:hefty_rhs",
