@@ -198,3 +198,20 @@ def test_catenary_through_pulleys_with_vanishing_weight_is_the_elastic_cable_thr
         assert tau_e.min() > 0
         assert np.abs(tau_c - tau_e).max() < 1e-6
         assert np.abs(dy_c - dy_e).max() < 1e-6 * np.abs(dy_e).max()
+
+
+def test_the_controller_keeps_point_anchors_and_encoders_are_refused():
+    from cdprlab.errors import ConfigError
+    from cdprlab.simulation import build_run
+
+    exact = {"simulation.duration": 2.0, "uncertainty.mass_scale": 1.0, "uncertainty.inertia_scale": 1.0}
+    # without model error the point-anchor controller tracks the point-anchor plant almost exactly ...
+    point = _run(exact, "ipanema3-helix")
+    # ... and the same controller on the plant with pulleys does not: its model ignores them
+    pulleys = _run({**exact, "robot.base": "ipanema3-pulleys"}, "ipanema3-helix")
+    assert point.completed and pulleys.completed
+    assert point.metrics(["rmse"])["rmse"] < 1e-6
+    assert pulleys.metrics(["rmse"])["rmse"] > 5e-5
+    with pytest.raises(ConfigError) as err:
+        build_run(load_experiment("ipanema3-helix-encoders", {"robot.base": "ipanema3-pulleys"}))
+    assert err.value.key == "sensing.type" and "pulleys" in err.value.problem
