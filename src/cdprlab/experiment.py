@@ -458,6 +458,8 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     validate(true, source, "uncertainty")
     _check_start(exp)
     _check_hold(exp)
+    if getattr(exp.controller, "joint_space", False):  # cdprlab.control.joint: sensing, cables, drums
+        exp.controller.check_experiment(exp)
     return exp
 
 

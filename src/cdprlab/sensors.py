@@ -13,6 +13,11 @@ runs only every ``fk_correction_every`` samples (warm-started from that predicti
 sample's measured pose, twist and true pose are kept for the estimation error metrics. Works for
 planar (pose 3) and spatial (pose 7) geometries alike.
 
+On a cable plant (elastic or catenary cables, docs/cables.md) the drum angles are states of the plant and
+the encoders read them (the drum pays out unstrained length, so the FK then ignores stretch and sag).
+The measured drum angles and their filtered difference are also kept for a joint-space controller
+(:mod:`cdprlab.control.joint`), which build_run links to them (docs/extending.md).
+
 Encoder offset: both kinds count from a seeded phase phi_i in [0, 1) count at the start pose. An
 absolute encoder's phase is calibrated (known), so its error is the zero-mean quantisation; a
 relative encoder's is not (the controller takes the middle of the count), so its lengths carry an
@@ -154,15 +159,21 @@ class Sensing:
             np.full((N, p), np.nan), np.full((N, p), np.nan), np.full((N, n), np.nan), np.full((N, 2), np.nan),
             np.zeros(m),
         )  # fmt: skip
+        # the drum angles the encoders measure, and their filtered difference, for a joint-space controller
+        # (cdprlab.control.joint reads S_THETA and S_THETA_RATE, linked by build_run); offset: counts to angle
+        offset = 0.5 - (phase if self.absolute else np.full(m, 0.5))
+        data = data + (np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), offset)
         steps = {"sense": f"{__name__}:sense_encoders", "sensor_init": f"{__name__}:init_encoders"}
-        return Built(steps, data, {"history": (21, 22, 23, 24), "per_count": per_count})
+        info = {"history": (21, 22, 23, 24), "per_count": per_count, "drum_angles": S_THETA, "drum_rates": S_THETA_RATE}
+        return Built(steps, data, info)
 
 
 # indices of the data tuple
 (
     S_GEOM_TRUE, S_GEOM_NOM, S_PAR, S_PHASE, S_COUNTS, S_COUNTS_REF, S_LREF, S_LHOME, S_L, S_ONES, S_XEST,
     S_XPREV, S_XDPREV, S_XDNEW, S_WORK, S_R, S_RES, S_G, S_TMP, S_XOUT, S_XDOUT, S_HM, S_HT, S_HV, S_HFK, S_LPREV,
-) = range(26)  # fmt: skip
+    S_THETA, S_THETA_RATE, S_THETA_PREV, S_RATE_PREV, S_THETA_OFFSET,
+) = range(31)  # fmt: skip
 
 
 @njit(**JIT)
@@ -183,6 +194,25 @@ def true_lengths(geom, X, ones, R, res, G, L):
 
 
 @njit(**JIT)
+def _drum_angles(sensor, par, k):
+    """The measured drum angles (rad, the centre of the count relative to the start) and their filtered
+    difference (rad/s, the velocity filter's low-pass; zero at the first sample), one sample late with
+    ``measurement_delay``."""
+    counts, ref, off = sensor[S_COUNTS], sensor[S_COUNTS_REF], sensor[S_THETA_OFFSET]
+    out, rate, prev, rprev = sensor[S_THETA], sensor[S_THETA_RATE], sensor[S_THETA_PREV], sensor[S_RATE_PREV]
+    per = 2.0 * np.pi / par[P_CPR]
+    beta = par[P_BETA]
+    delayed = par[P_DELAY] > 0.0 and k > 0
+    for i in range(counts.shape[0]):
+        th = (counts[i] - ref[i] + off[i]) * per
+        rt = 0.0 if k == 0 else (1.0 - beta) * rprev[i] + beta * (th - prev[i]) / par[P_DT]
+        out[i] = prev[i] if delayed else th
+        rate[i] = rprev[i] if delayed else rt
+        prev[i] = th
+        rprev[i] = rt
+
+
+@njit(**JIT)
 def sense_encoders(y, sensor, t, Xm, Xdm, events, counters):
     """Encoders -> lengths -> warm-started FK (or differential FK) -> pose, filtered difference -> twist
     (module docstring)."""
@@ -192,10 +222,16 @@ def sense_encoders(y, sensor, t, Xm, Xdm, events, counters):
     k = int(par[P_K])
     p = Xm.shape[0]
     n = Xdm.shape[0]
-    true_lengths(sensor[S_GEOM_TRUE], y[:p], sensor[S_ONES], sensor[S_R], sensor[S_RES], sensor[S_G], L)
-    for i in range(L.shape[0]):
-        L[i] = (L[i] - sensor[S_LHOME][i]) * par[P_INV_REFF]  # the drum angle (rad)
+    m = L.shape[0]
+    if y.shape[0] >= p + n + 2 * m:  # a cable plant: the drum angles are states (the drum pays out L0, not L)
+        for i in range(m):
+            L[i] = y[p + n + i]
+    else:  # rigid cables: the drum angle follows the chord
+        true_lengths(sensor[S_GEOM_TRUE], y[:p], sensor[S_ONES], sensor[S_R], sensor[S_RES], sensor[S_G], L)
+        for i in range(m):
+            L[i] = (L[i] - sensor[S_LHOME][i]) * par[P_INV_REFF]  # the drum angle (rad)
     encoder_counts(L, par[P_CPR], sensor[S_PHASE], sensor[S_COUNTS])
+    _drum_angles(sensor, par, k)
     lengths_from_counts(sensor[S_COUNTS], sensor[S_COUNTS_REF], sensor[S_LREF], par[P_PER_COUNT], L)
     for a in range(p):
         Xprev[a] = Xest[a]

@@ -95,8 +95,10 @@ def build_run(experiment: Experiment) -> Run:
         constant = getattr(exp.controller, "jacobian", "constant") == "constant"
         alloc, reference, disturbance = _spatial_components(exp, model)
     nominal = model.nominal(nominal_robot, constant, getattr(exp.controller, "nominal_pose", (0.0, 0.0, 0.0)))
+    if getattr(exp.controller, "joint_space", False):  # what it needs of the rest of the experiment
+        exp.controller.check_experiment(exp)
     try:
-        controller = exp.controller.build(nominal_robot, X0, dt, steps, n=n)
+        controller = _build_controller(exp, nominal_robot, X0, plant, n)
     except ConfigError as exc:  # gains sized for another n (the check of [controller] assumes none)
         raise ConfigError(exp.source, f"controller.{exc.key}" if exc.key else "controller", exc.problem) from None
     c = {
@@ -144,6 +146,8 @@ def build_run(experiment: Experiment) -> Run:
         np.empty(max(n, m)),
     )
     bus = bus + (np.zeros(n), np.zeros(m), np.zeros(m), np.zeros(m), np.empty(m), np.empty(n), np.empty(n), np.empty(m))
+    if "links" in controller.info:
+        c["controller"] = _link_controller(controller, c["sensor"], bus[2])
     monitor = (
         np.array([true_robot.tension_min, true_robot.tension_max, float(sim.stop_on_slack)]),
         np.zeros(m, dtype=np.bool_),
@@ -160,6 +164,32 @@ def build_run(experiment: Experiment) -> Run:
         tuple(rec.values()), acc, np.zeros((sim.max_events, 4)), np.zeros(NCOUNT),
     )  # fmt: skip
     return Run(compiled_loop(roles), args, rec, c)
+
+
+def _build_controller(exp: Experiment, robot, X0, plant: Built, n: int) -> Built:
+    """The controller of [controller]; a joint-space one (``joint_space``) also gets the true plant's cables'
+    data, the unstrained lengths at zero drum angle (the homing) and the allocation's margin."""
+    sim = exp.simulation
+    if not getattr(exp.controller, "joint_space", False):
+        return exp.controller.build(robot, X0, sim.dt, sim.n_steps, n=n)
+    zero = plant.info.get("L0_ref", robot.cable_lengths(X0))  # [assumption] homed to the unstrained length
+    stop = exp.allocation.fallback == "stop"
+    return exp.controller.build(
+        robot, X0, sim.dt, sim.n_steps, n=n, cables=exp.cables, zero_lengths=zero, margin=exp.allocation.margin,
+        stop=stop,
+    )  # fmt: skip
+
+
+def _link_controller(controller: Built, sensor: Built, reference_row: np.ndarray) -> Built:
+    """The controller's data with its ``links`` slots holding the loop's reference row and the encoder sensor's
+    drum angles and rates (the same arrays: the loop writes them, the controller reads them)."""
+    links = controller.info["links"]
+    data = list(controller.data)
+    data[links["reference"]] = reference_row
+    for key in ("drum_angles", "drum_rates"):
+        if key in links:
+            data[links[key]] = sensor.data[sensor.info[key]]
+    return Built(controller.steps, tuple(data), controller.info)
 
 
 def _true_plant(exp: Experiment, model, true_robot, X0) -> Built:

@@ -18,6 +18,7 @@ from cdprlab.control.base import parse_gain
 from cdprlab.control.baselines import ComputedTorque, RobustPID, SuperTwisting
 from cdprlab.control.constant import Hold, NoControl
 from cdprlab.control.fopid import FractionalPID
+from cdprlab.control.joint import JointSpacePD
 from cdprlab.control.smc import FractionalSMC
 
 #: type name -> controller dataclass (the one registry of controllers)
@@ -29,6 +30,7 @@ CONTROLLERS: dict[str, type] = {
     "computed-torque": ComputedTorque,
     "super-twisting": SuperTwisting,
     "fopid": FractionalPID,
+    "joint-pd": JointSpacePD,
 }
 #: any registered controller (a frozen dataclass with check, build and allocates)
 Controller = Any
@@ -40,6 +42,7 @@ __all__ = [
     "FractionalPID",
     "FractionalSMC",
     "Hold",
+    "JointSpacePD",
     "NoControl",
     "RobustPID",
     "SuperTwisting",
