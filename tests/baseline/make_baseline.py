@@ -130,6 +130,7 @@ VARIANTS: dict[str, tuple[str, dict, int]] = {
 # true plants): saved from the merge that introduced them (2026-12-16), so later changes are checked
 # too; tests/test_reference_loop.py covers the rest of the encoder presets with those sections ideal
 LATER_BASELINE = {"paper-case2-encoders", "ipanema3-helix-encoders", "ipanema3-elastic", "cogiro-sag"}
+LATER_BASELINE |= {"cogiro-sag-joint", "cogiro-sag-compensated"}  # joint-space control (cdprlab.control.joint)
 
 
 def cases() -> dict[str, tuple[str, dict, int]]:
