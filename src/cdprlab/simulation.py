@@ -359,6 +359,9 @@ def simulate(experiment: Experiment, check: bool = False) -> Result:
     result = _make_result(experiment, run.rec, got, events, counters, acc, wall)
     result.info["load_time"] = start - loaded
     _cable_info(result, run.components["plant"])
+    ctrl = run.components["controller"]
+    for name, (i, j) in ctrl.info.get("report", {}).items():  # counts a controller keeps (cdprlab.control.joint)
+        result.info[name] = int(ctrl.data[i][j])
     _measurements(result, run.components["sensor"], int(counters[COUNTER_NAMES.index("steps")]))
     return result
 

@@ -193,7 +193,12 @@ class JointSpacePD:
             np.empty(m), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 6)), np.zeros((4, 4)), np.zeros(NCOUNT),
             np.empty(m), np.empty((m, 3)), np.empty(3), np.empty(3),
         )  # fmt: skip
-        info = {"links": {"reference": D_REF, "drum_angles": D_THETA, "drum_rates": D_RATE}, "strategy": strategy}
+        info: dict[str, Any] = {"links": {"reference": D_REF, "drum_angles": D_THETA, "drum_rates": D_RATE}}
+        # counts the run reports in result.info: infeasible feed-forward allocations, failed catenary IKs
+        info["report"] = {
+            "feedforward_infeasible_steps": (D_PAR, P_INFEASIBLE),
+            "sag_ik_failures": (D_PAR, P_IK_FAILED),
+        }
         return Built({"control": f"{__name__}:joint_pd_step"}, data, info)
 
 
