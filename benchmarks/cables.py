@@ -238,7 +238,16 @@ def loop_rows(quick: bool) -> list[dict[str, Any]]:
         if real == "cogiro-sag":
             ratio.update(target=f"<= {CATENARY_TARGET:g}", meets=bool(t_real / t_ideal <= CATENARY_TARGET))
         rows.append(ratio)
+    # joint-space drum control on the catenary plant (cdprlab.control.joint): the IK with sag (8 catenary IKs,
+    # the feed-forward allocation at X_d) per control step, beside the same loop with the rigid IK
+    for preset in JOINT_PRESETS:
+        t = loop_costs(preset, repeats, duration)
+        rows.append(_row("cables", f"{preset} per control step", t, "us", f"median of {repeats} runs, loop alone"))
     return rows
+
+
+#: joint-space control on cogiro-sag's plant: with the IK with sag, and with the rigid IK
+JOINT_PRESETS = ("cogiro-sag-compensated", "cogiro-sag-joint")
 
 
 def _row(group: str, name: str, value: float, unit: str, note: str) -> dict[str, Any]:
