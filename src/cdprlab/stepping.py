@@ -121,6 +121,11 @@ class SteppingController:
 
         run = build_run(experiment)
         c = run.components
+        if "drum_angles" in c["controller"].info.get("links", {}):  # cdprlab.control.joint
+            from cdprlab.errors import ConfigError
+
+            problem = "a joint-space controller reads the drum encoders; the stepping API takes a pose measurement"
+            raise ConfigError(experiment.source, "controller.type", problem)
         bus = run.args[5][:9]
         self.experiment = experiment
         self.dt = experiment.simulation.dt

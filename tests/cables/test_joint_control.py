@@ -138,3 +138,12 @@ def test_planar_robot_is_refused():
     with pytest.raises(ConfigError) as info:
         load_experiment("paper-case2", {"controller.type": "joint-pd", "sensing.type": "encoders"})
     assert info.value.key == "controller.type"
+
+
+def test_stepping_api_refuses_a_joint_space_controller():
+    """controller_for takes a pose measurement; the drum angles would never be updated, so it refuses."""
+    from cdprlab import controller_for
+
+    with pytest.raises(ConfigError) as info:
+        controller_for(load_experiment("cogiro-sag-joint"))
+    assert info.value.key == "controller.type"
