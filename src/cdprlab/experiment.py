@@ -462,6 +462,8 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
     _check_hold(exp)
     exp.allocation.check_robot(getattr(robot, "kind", "planar"), source)
     check_disturbance(exp.disturbance, getattr(robot, "kind", "planar"), source)
+    if getattr(exp.controller, "joint_space", False):  # cdprlab.control.joint: sensing, cables, drums
+        exp.controller.check_experiment(exp)
     return exp
 
 

@@ -132,6 +132,7 @@ VARIANTS: dict[str, tuple[str, dict, int]] = {
 LATER_BASELINE = {
     "paper-case2-encoders", "ipanema3-helix-encoders", "ipanema3-elastic", "cogiro-sag", "ipanema3-pulleys",
 }  # fmt: skip
+LATER_BASELINE |= {"cogiro-sag-joint", "cogiro-sag-compensated"}  # joint-space control (cdprlab.control.joint)
 
 
 def cases() -> dict[str, tuple[str, dict, int]]:
