@@ -17,18 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from cdprlab.fractional import Caputo, caputo_run, mittag_leffler
+from cdprlab.fractional import METHODS, Caputo, caputo_run, mittag_leffler
 
 ALPHA = 0.5
 DT = 1e-3
 CHANNELS = 3
-METHODS: list[tuple[str, dict[str, Any]]] = [
-    ("fast-l1", {}),
-    ("l1", {}),
-    ("gl", {}),
-    ("gl-short", {"memory": 1.0}),
-    ("oustaloup", {}),
-]
 
 
 def _time_run(op: Caputo, xs: np.ndarray, repeats: int) -> tuple[float, np.ndarray]:
@@ -66,15 +59,8 @@ def _pycaputo_l1(x: np.ndarray, n: int, repeats: int) -> tuple[float, np.ndarray
 
 
 def _note(op: Caputo) -> str:
-    if op.method == "fast-l1":
-        return f"P={op.size} exponentials, tol={op.tol:g}"
-    if op.method == "l1":
-        return "exact L1 reference, O(N) per step"
-    if op.method == "gl":
-        return "first order, O(N) per step"
-    if op.method == "gl-short":
-        return f"memory {op.memory_steps} steps (approximate)"
-    return f"band ({op.band[0]:g}, {op.band[1]:g}) rad/s, N={op.order} (band-limited)"
+    """The method with its options, its order and its cost, from the registry's metadata."""
+    return f"{op.spec!r}; order {op.spec.order_text}; {op.spec.cost} per step; size {op.size}"
 
 
 def run(quick: bool = False) -> list[dict[str, Any]]:
@@ -91,15 +77,15 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
         repeats = 5 if n <= 10**5 else 3
         l1_out = None
         fast_out = None
-        for method, opts in METHODS:
+        for method, cls in METHODS.items():
             row: dict[str, Any] = {"method": method, "N": n, "alpha": ALPHA, "dt": DT}
-            if method in ("l1", "gl") and n > full_max:
+            if cls.growable and n > full_max:
                 row.update(ns_per_step_per_channel=None, max_error=None)
                 row["notes"] = f"skipped: O(N^2) full memory above N={full_max}"
                 rows.append(row)
                 continue
-            op = Caputo(ALPHA, DT, channels=CHANNELS, method=method, **opts)
-            reps = repeats if method not in ("l1", "gl") or n <= 10**4 else 1
+            op = Caputo(ALPHA, DT, channels=CHANNELS, method=method)
+            reps = repeats if not cls.growable or n <= 10**4 else 1
             sec, outs = _time_run(op, xs, reps)
             row["ns_per_step_per_channel"] = sec / (n * CHANNELS) * 1e9
             row["max_error"] = float(np.max(np.abs(outs[idx, 0] - exact)))

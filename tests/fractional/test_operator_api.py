@@ -33,10 +33,13 @@ def test_alpha_zero_is_identity(method):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_alpha_one_is_backward_difference(method):
+    """alpha = 1: the first backward difference; L1-2 (quadratic interpolation) the second-order one, BDF2."""
     dt = 1e-2
     x = _signal(300, 3, dt)
     got = caputo(x, 1.0, dt, method=method, **OPTS.get(method, {}))
     expected = np.vstack([np.zeros((1, 3)), np.diff(x, axis=0) / dt])
+    if method == "l1-2":  # (3 x_n - 4 x_{n-1} + x_{n-2}) / (2 dt) from n = 2 on
+        expected[2:] = (3.0 * x[2:] - 4.0 * x[1:-1] + x[:-2]) / (2.0 * dt)
     np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
 
 
@@ -198,7 +201,7 @@ def test_bad_samples():
 
 def test_borrowed_view_is_the_slice_and_writes_through():
     """The kernels' reference-count-free views (operators._view) against NumPy slicing."""
-    from cdprlab.fractional.operators import _view
+    from cdprlab.fractional.method import view as _view
 
     @njit
     def scale_view(arr, start, length, factor):

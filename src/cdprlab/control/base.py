@@ -16,6 +16,7 @@ values) or u (m values), ``s`` the sliding variable (zeros for controllers witho
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -23,8 +24,12 @@ from numba import njit
 from cdprlab.config import require_numbers
 from cdprlab.core.kernels import JIT_INLINE
 from cdprlab.errors import ConfigError
-from cdprlab.fractional import Caputo
+from cdprlab.fractional import METHODS, Caputo, CaputoMethod, OptionError, method_spec
 from cdprlab.robot import Robot
+
+#: doc of the controllers' ``fractional_method`` key (its choices are the registry's)
+FRACTIONAL_METHOD_DOC = f"Caputo method: {', '.join(METHODS)} (docs/fractional.md)"
+FRACTIONAL_OPTIONS_DOC = "the Caputo method's own options, e.g. memory (s) for gl-short, band and order for oustaloup"
 
 
 def model_jacobian(controller, robot: Robot) -> tuple[bool, np.ndarray]:
@@ -103,6 +108,30 @@ def _spd_problem(matrix: bytes, n: int = 3) -> str:
     if eig.min() <= 0:
         return f"must be positive definite (smallest eigenvalue {eig.min():.4g})"
     return ""
+
+
+def caputo_method(name: str, options: Any, tolerance: float, source: str = "") -> CaputoMethod:
+    """The controller's Caputo method from ``fractional_method``, ``fractional_options`` and ``tolerance``
+    (the fast-l1 tolerance, kept as its own key); a ConfigError naming the key otherwise."""
+    if name not in METHODS:
+        raise ConfigError(source, "controller.fractional_method", f"unknown {name!r} (known: {', '.join(METHODS)})")
+    if not isinstance(options, dict):
+        raise ConfigError(source, "controller.fractional_options", f"expected a table, got {options!r}")
+    opts = dict(options)
+    if "tol" in METHODS[name].option_names():
+        if "tol" in opts:
+            raise ConfigError(source, "controller.fractional_options.tol", "give the tolerance as controller.tolerance")
+        opts["tol"] = tolerance
+    try:
+        return method_spec(name, opts)
+    except OptionError as exc:
+        key = "controller.tolerance" if exc.key == "tol" else f"controller.fractional_options.{exc.key}"
+        raise ConfigError(source, key, exc.problem) from None
+
+
+def fractional_operator(method: CaputoMethod, alpha: float, dt: float, n_steps: int, n: int = 3) -> Caputo:
+    """D^alpha on n channels for a run of ``n_steps`` control steps (the horizon is the method's choice)."""
+    return Caputo(alpha, dt, channels=n, method=method, horizon=method.horizon_for(n_steps))
 
 
 def identity_operator(dt: float, channels: int = 3) -> Caputo:

@@ -22,6 +22,7 @@ from numba import njit
 
 from cdprlab.config import field
 from cdprlab.control.base import channel_gains, check_jacobian, matvec, model_output, parse_gain, scratch
+from cdprlab.control.switching import sign
 from cdprlab.core.component import I_RADIUS, M_GRAVITY, M_HEQ, M_INFO, M_MEQ, Built
 from cdprlab.core.kernels import JIT_INLINE
 from cdprlab.errors import ConfigError
@@ -59,15 +60,6 @@ def computed_torque_step(data, model, dt, e, edot, xdd_d, out, s):
     model_output(model[M_MEQ], model[M_HEQ], w3, out)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _sgn(x):
-    if x > 0.0:
-        return 1.0
-    if x < 0.0:
-        return -1.0
-    return 0.0
-
-
 @njit(**JIT_INLINE)
 def super_twisting_step(data, model, dt, e, edot, xdd_d, out, s):
     """s = e_dot + Lambda e; v = M_eq (Xdd_d + Lambda e_dot + k1 |s|^(1/2) sgn(s) + z) + h_eq, z' = k2 sgn(s)."""
@@ -78,7 +70,7 @@ def super_twisting_step(data, model, dt, e, edot, xdd_d, out, s):
     for a in range(n):
         s[a] = edot[a] + w1[a]
     for a in range(n):
-        sg = _sgn(s[a])
+        sg = sign(s[a], 1.0)
         w3[a] = xdd_d[a] + w2[a] + k1[a] * np.sqrt(abs(s[a])) * sg + z[a]
         z[a] += k2[a] * sg * dt
     model_output(model[M_MEQ], model[M_HEQ], w3, out)

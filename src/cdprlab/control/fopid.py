@@ -20,11 +20,21 @@ import numpy as np
 from numba import njit
 
 from cdprlab.config import field
-from cdprlab.control.base import check_jacobian, matvec, model_output, parse_gain, scratch
+from cdprlab.control.base import (
+    FRACTIONAL_METHOD_DOC,
+    FRACTIONAL_OPTIONS_DOC,
+    caputo_method,
+    check_jacobian,
+    fractional_operator,
+    matvec,
+    model_output,
+    parse_gain,
+    scratch,
+)
 from cdprlab.core.component import M_HEQ, M_MEQ, Built
 from cdprlab.core.kernels import JIT
 from cdprlab.errors import ConfigError
-from cdprlab.fractional import DEFAULT_HORIZON, METHOD_CODES, Caputo, caputo_step
+from cdprlab.fractional import caputo_step
 
 
 @njit(**JIT)
@@ -59,7 +69,8 @@ class FractionalPID:
     Kd: Any = field((20.0, 20.0, 20.0), doc="gain of the fractional derivative D^mu e (1/s^(2-mu))")
     lam: float = field(1.0, check="unit", doc="order lambda of the integral, 0 < lambda <= 1")
     mu: float = field(1.0, check="unit", doc="order mu of the derivative, 0 < mu <= 1")
-    fractional_method: str = field("fast-l1", doc="Caputo method: fast-l1, l1, gl, gl-short, oustaloup")
+    fractional_method: str = field("fast-l1", doc=FRACTIONAL_METHOD_DOC)
+    fractional_options: Any = field({}, doc=FRACTIONAL_OPTIONS_DOC)
     tolerance: float = field(1e-10, check="positive", doc="tolerance of the fast-l1 exponential sum")
     jacobian: str = field("constant", doc='controller model: "constant" (J at nominal_pose) or "full"')
     nominal_pose: tuple[float, float, float] = field((0.0, 0.0, 0.0), doc="pose of the constant J")
@@ -75,22 +86,14 @@ class FractionalPID:
         Ki = parse_gain(self.Ki, source, "controller.Ki", positive_definite=False, n=n)
         if np.linalg.eigvalsh(0.5 * (Ki + Ki.T)).min() < 0:
             raise ConfigError(source, "controller.Ki", "must be positive semi-definite")
-        if self.fractional_method not in METHOD_CODES:
-            raise ConfigError(
-                source,
-                "controller.fractional_method",
-                f"unknown {self.fractional_method!r} (known: {', '.join(METHOD_CODES)})",
-            )
+        caputo_method(self.fractional_method, self.fractional_options, self.tolerance, source)
         check_jacobian(self.jacobian, source)
 
     def build(self, robot, pose, dt: float, n_steps: int, n: int = 3) -> Built:
         Kp, Ki, Kd = (parse_gain(g, "", "", positive_definite=False, n=n) for g in (self.Kp, self.Ki, self.Kd))
-        opts: dict[str, Any] = {"horizon": n_steps + 2}
-        if self.fractional_method == "fast-l1":
-            opts["horizon"] = max(DEFAULT_HORIZON, n_steps + 2)
-            opts["tol"] = self.tolerance
-        integral_op = Caputo(1.0 - self.lam, dt, channels=n, method=self.fractional_method, **opts)
-        derivative_op = Caputo(self.mu, dt, channels=n, method=self.fractional_method, **opts)
+        method = caputo_method(self.fractional_method, self.fractional_options, self.tolerance)
+        integral_op = fractional_operator(method, 1.0 - self.lam, dt, n_steps, n)
+        derivative_op = fractional_operator(method, self.mu, dt, n_steps, n)
         data = (
             Kp,
             Ki,

@@ -19,38 +19,27 @@ import numpy as np
 from numba import njit
 
 from cdprlab.config import field
-from cdprlab.control.base import check_jacobian, matvec, model_output, parse_gain, scratch
+from cdprlab.control.base import (
+    FRACTIONAL_METHOD_DOC,
+    FRACTIONAL_OPTIONS_DOC,
+    caputo_method,
+    check_jacobian,
+    fractional_operator,
+    matvec,
+    model_output,
+    parse_gain,
+    scratch,
+)
+from cdprlab.control.switching import SWITCHING, switch, switching_function
 from cdprlab.core.component import M_HEQ, M_MEQ, Built
 from cdprlab.core.kernels import JIT_INLINE
 from cdprlab.errors import ConfigError
-from cdprlab.fractional import DEFAULT_HORIZON, METHOD_CODES, Caputo, caputo_step
+from cdprlab.fractional import Caputo, caputo_step
 from cdprlab.jit import Layout
 
-# switching functions sw(s) of eq. (34)
-SIGN, SAT, TANH = range(3)
-SWITCHING = {"sign": SIGN, "sat": SAT, "tanh": TANH}
 SCALARS = Layout(switching=1, boundary_layer=1)
 _SWITCH = SCALARS.offset["switching"]
 _WIDTH = SCALARS.offset["boundary_layer"]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def switch(kind, x, width):
-    """sgn(x), sat(x / width) or tanh(x / width)."""
-    if kind == SIGN:
-        if x > 0.0:
-            return 1.0
-        if x < 0.0:
-            return -1.0
-        return 0.0
-    if kind == SAT:
-        y = x / width
-        if y > 1.0:
-            return 1.0
-        if y < -1.0:
-            return -1.0
-        return y
-    return np.tanh(x / width)
 
 
 @njit(**JIT_INLINE)
@@ -82,9 +71,10 @@ class FractionalSMC:
     alpha: float = field(0.8, check="unit", doc="fractional order of the sliding surface, 0 < alpha <= 1")
     Lambda: Any = field((10.0, 10.0, 10.0), check="positive", doc="surface gain Lambda (diagonal or 3x3 SPD) (1/s)")
     K: Any = field((4.0, 4.0, 3.0), check="positive", doc="switching gain K_sm (diagonal or 3x3 SPD) (m/s^2, rad/s^2)")
-    switching: str = field("sign", doc='switching function: "sign" (the paper), "sat", "tanh"')
+    switching: str = field("sign", doc=f"switching function sw(s): {', '.join(SWITCHING)} (sign is the paper's)")
     boundary_layer: float = field(0.02, check="positive", doc="width phi of sat(s/phi) or tanh(s/phi)")
-    fractional_method: str = field("fast-l1", doc="Caputo method: fast-l1, l1, gl, gl-short, oustaloup")
+    fractional_method: str = field("fast-l1", doc=FRACTIONAL_METHOD_DOC)
+    fractional_options: Any = field({}, doc=FRACTIONAL_OPTIONS_DOC)
     tolerance: float = field(1e-10, check="positive", doc="tolerance of the fast-l1 exponential sum")
     jacobian: str = field("constant", doc='controller model: "constant" (paper, J at nominal_pose) or "full"')
     nominal_pose: tuple[float, float, float] = field((0.0, 0.0, 0.0), doc="pose of the constant J")
@@ -96,36 +86,26 @@ class FractionalSMC:
             raise ConfigError(source, "controller.alpha", f"must lie in (0, 1], got {self.alpha}")
         parse_gain(self.Lambda, source, "controller.Lambda", n=n)
         parse_gain(self.K, source, "controller.K", n=n)
-        if self.switching not in SWITCHING:
-            raise ConfigError(
-                source,
-                "controller.switching",
-                f"unknown {self.switching!r} (known: {', '.join(SWITCHING)})",
-            )
-        if self.fractional_method not in METHOD_CODES:
-            raise ConfigError(
-                source,
-                "controller.fractional_method",
-                f"unknown {self.fractional_method!r} (known: {', '.join(METHOD_CODES)})",
-            )
+        try:
+            switching_function(self.switching, self.boundary_layer)
+        except ValueError as exc:
+            key = "controller.boundary_layer" if self.switching in SWITCHING else "controller.switching"
+            raise ConfigError(source, key, str(exc)) from None
+        caputo_method(self.fractional_method, self.fractional_options, self.tolerance, source)
         check_jacobian(self.jacobian, source)
 
     def operators(self, dt: float, n_steps: int, n: int = 3) -> tuple[Caputo, Caputo]:
         """D^alpha and D^(1-alpha) on n channels."""
-        opts: dict[str, Any] = {"horizon": n_steps + 2}
-        if self.fractional_method == "fast-l1":
-            # Exponentials for a fixed horizon (10^8 steps, 28 h at 1 kHz), not the run's own:
-            # the cost per step is the same for a 10 s and a 600 s run, and runs share one build.
-            opts["horizon"] = max(DEFAULT_HORIZON, n_steps + 2)
-            opts["tol"] = self.tolerance
-        op1 = Caputo(self.alpha, dt, channels=n, method=self.fractional_method, **opts)
-        op2 = Caputo(1.0 - self.alpha, dt, channels=n, method=self.fractional_method, **opts)
-        return op1, op2
+        method = caputo_method(self.fractional_method, self.fractional_options, self.tolerance)
+        return fractional_operator(method, self.alpha, dt, n_steps, n), fractional_operator(
+            method, 1.0 - self.alpha, dt, n_steps, n
+        )
 
     def build(self, robot, pose, dt: float, n_steps: int, n: int = 3) -> Built:
         Lam = parse_gain(self.Lambda, "", "Lambda", n=n)
         K = parse_gain(self.K, "", "K", n=n)
-        scalars = SCALARS.pack(switching=SWITCHING[self.switching], boundary_layer=self.boundary_layer)
+        sw = switching_function(self.switching, self.boundary_layer)
+        scalars = SCALARS.pack(switching=sw.code, boundary_layer=sw.boundary_layer)
         op1, op2 = self.operators(dt, n_steps, n)
         data = (scalars, Lam, K, op1.params, op1.state, op2.params, op2.state, *scratch(n))
         return Built({"control": f"{__name__}:fosmc_step"}, data, {"operators": (op1, op2)})

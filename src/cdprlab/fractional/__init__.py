@@ -3,8 +3,9 @@
 Public API:
 
 * :class:`Caputo` - online operator (``step``, ``reset``, ``copy``; ``code``/``params``/
-  ``state`` for compiled loops), methods ``fast-l1`` (default), ``l1``, ``gl``,
-  ``gl-short``, ``oustaloup``.
+  ``state`` for compiled loops), on any method of :data:`METHODS` (``fast-l1`` by default).
+* :data:`METHODS` - the one registry of Caputo methods (frozen dataclasses with their options,
+  arrays, compiled step and metadata); :func:`method_spec`, :func:`method_table`.
 * :func:`caputo` - the same operator over a whole array.
 * :func:`caputo_step`, :func:`caputo_reset`, :func:`caputo_run` - the numba kernels.
 * :func:`mittag_leffler` - ``E_{a,b}(z)`` for real ``z``.
@@ -16,15 +17,11 @@ See ``docs/fractional.md``.
 
 from cdprlab.fractional.exponentials import DEFAULT_HORIZON, SumOfExponentials, soe_kernel
 from cdprlab.fractional.fode import solve_fode
+from cdprlab.fractional.method import CaputoMethod, OptionError
+from cdprlab.fractional.methods import METHOD_CODES, METHODS, method_spec, method_table
 from cdprlab.fractional.mittag_leffler import mittag_leffler
 from cdprlab.fractional.operators import (
     DEFAULT_L1_CAPACITY,
-    FAST_L1,
-    GL,
-    GL_SHORT,
-    L1,
-    METHOD_CODES,
-    OUSTALOUP,
     Caputo,
     caputo,
     caputo_reset,
@@ -42,12 +39,12 @@ __all__ = [
     "solve_fode",
     "soe_kernel",
     "SumOfExponentials",
+    "METHODS",
     "METHOD_CODES",
-    "FAST_L1",
-    "L1",
-    "GL",
-    "GL_SHORT",
-    "OUSTALOUP",
+    "CaputoMethod",
+    "OptionError",
+    "method_spec",
+    "method_table",
     "DEFAULT_HORIZON",
     "DEFAULT_L1_CAPACITY",
 ]

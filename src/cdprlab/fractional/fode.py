@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from cdprlab.fractional.operators import fast_l1_coefficients
+from cdprlab.fractional.fast_l1 import fast_l1_coefficients
 
 __all__ = ["solve_fode"]
 
