@@ -38,9 +38,9 @@ def test_generated_switching_dispatcher_is_each_function(name):
 
 def test_controllers_document_and_validate_the_registries():
     for cls in (FractionalSMC, FractionalPID):
-        docs = {f.name: f.metadata["doc"] for f in dataclasses.fields(cls)}
+        docs = {f.name: f.metadata.get("doc", "") for f in dataclasses.fields(cls)}
         assert all(name in docs["fractional_method"] for name in METHODS)
-    docs = {f.name: f.metadata["doc"] for f in dataclasses.fields(FractionalSMC)}
+    docs = {f.name: f.metadata.get("doc", "") for f in dataclasses.fields(FractionalSMC)}
     assert all(name in docs["switching"] for name in SWITCHING)
     with pytest.raises(ConfigError, match="controller.fractional_method"):
         load_experiment("paper-case2", {"controller.fractional_method": "l3"})

@@ -81,9 +81,8 @@ class Caputo:
     ``Caputo(alpha, dt, channels=1, method="fast-l1", horizon=None, tol=1e-10, **options)``
 
     * ``alpha`` in [0, 1]; ``dt`` > 0 the sample time (s); ``channels`` >= 1.
-    * ``method``: a name of :data:`cdprlab.fractional.methods.METHODS` (``"fast-l1"``, the default,
-      ``"l1"``, ``"gl"``, ``"gl-short"``, ``"oustaloup"``, ``"l1-2"``) or a method object
-      (e.g. ``GLShort(memory=0.5)``), which carries its own options.
+    * ``method``: a name of :data:`cdprlab.fractional.methods.METHODS` (``"fast-l1"`` by default) or a
+      method object (e.g. ``GLShort(memory=0.5)``), which carries its own options.
     * ``horizon``: maximal number of steps after the first sample.
       fast-l1: the exponentials are built for ``[dt, horizon dt]``; ``None`` means
       ``DEFAULT_HORIZON = 10^8`` steps. Full-memory methods (l1, gl, l1-2): the preallocated history;
