@@ -13,7 +13,6 @@ and function plus one line in :data:`SWITCHING` (docs/extending.md).
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -21,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from cdprlab.core.kernels import JIT_INLINE
+from cdprlab.fractional.generated import generated_module
 
 
 @njit(**JIT_INLINE)
@@ -120,15 +120,13 @@ BRANCHES
 
 
 def _generated() -> Any:
-    from cdprlab.core.loop import generated_function
-
     roles = tuple(f"function_{code}" for code in range(len(SWITCHING)))
     steps = {role: cls.function for role, cls in zip(roles, SWITCHING.values(), strict=True)}
     branches = "\n".join(
         f"    if code == {code}:\n        return function_{code}(x, width)" for code in range(1, len(roles))
     )
-    fn = generated_function(steps, TEMPLATE.replace("BRANCHES", branches), roles, "switch")
-    return sys.modules[fn.py_func.__module__].switch
+    module = generated_module("cdprlab_switching_dispatch", TEMPLATE.replace("BRANCHES", branches), steps)
+    return module.switch
 
 
 #: switch(code, x, width): the compiled dispatcher over :data:`SWITCHING` (inlined into the controller's step)

@@ -6,18 +6,19 @@ a method's integer code is its position here. :class:`cdprlab.fractional.Caputo`
 (:func:`method_table`, checked by a test) and the benchmarks read it; there is no second list.
 
 ``caputo_step(code, params, state, x, out)`` is generated from the registry (the template below, with each
-method's step imported under ``method_<code>``) by the loop generator's machinery
-(:func:`cdprlab.core.loop.generated_function`): one file per registry content, compiled once per process
-without numba's runtime and cached on disk, shared by every generated loop (docs/performance.md, "What is
-inlined"). Adding a method is one new file with its dataclass and step, plus one line below.
+method's step imported under ``method_<code>``) by :func:`cdprlab.fractional.generated.generated_module`: a
+stable module name, one file per registry content in the loop cache, compiled once per process without numba's
+runtime and cached on disk, shared by every generated loop (docs/performance.md, "What is inlined").
+Adding a method is one new file with
+its dataclass and step, plus one line below.
 """
 
 from __future__ import annotations
 
-import sys
 from typing import Any
 
 from cdprlab.fractional.fast_l1 import FastL1
+from cdprlab.fractional.generated import generated_module
 from cdprlab.fractional.gl import GL, GLShort
 from cdprlab.fractional.l1 import L1
 from cdprlab.fractional.l1_2 import L12
@@ -86,14 +87,12 @@ def caputo_run(code, params, state, xs, outs):
 
 
 def _generated() -> Any:
-    from cdprlab.core.loop import generated_function
-
     roles = tuple(f"method_{code}" for code in range(len(METHODS)))
     steps = {role: cls.step for role, cls in zip(roles, METHODS.values(), strict=True)}
     call = "(params, state, x, out, nch, int(n))"
     branches = "\n".join(f"    elif code == {code}:\n        method_{code}{call}" for code in range(len(roles)))
-    step = generated_function(steps, TEMPLATE.replace("BRANCHES", branches), roles, "caputo_step")
-    return sys.modules[step.py_func.__module__]
+    depends = ("cdprlab.fractional.method", "cdprlab.fractional.exponentials", "cdprlab.jit")
+    return generated_module("cdprlab_caputo_dispatch", TEMPLATE.replace("BRANCHES", branches), steps, depends)
 
 
 _module = _generated()
