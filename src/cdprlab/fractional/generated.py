@@ -33,9 +33,9 @@ def generated_module(name: str, template: str, steps: dict[str, str], depends: t
     lines = [f"from {m} import {f} as {role}" for role, (m, _, f) in ((r, s.partition(":")) for r, s in steps.items())]
     source = template.format(imports="\n".join(lines))
     digest = hashlib.sha256(f"numba {numba.__version__} python {sys.version}\n{source}".encode())
-    for module in sorted({s.partition(":")[0] for s in steps.values()} | set(depends)):
-        digest.update(module.encode())
-        digest.update(_module_source(module))
+    for dep in sorted({s.partition(":")[0] for s in steps.values()} | set(depends)):
+        digest.update(dep.encode())
+        digest.update(_module_source(dep))
     folder = cache_folder()
     path = folder / f"{name}_{digest.hexdigest()[:20]}.py"
     if not path.is_file() or path.read_text() != source:

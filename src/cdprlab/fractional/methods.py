@@ -9,8 +9,7 @@ a method's integer code is its position here. :class:`cdprlab.fractional.Caputo`
 method's step imported under ``method_<code>``) by :func:`cdprlab.fractional.generated.generated_module`: a
 stable module name, one file per registry content in the loop cache, compiled once per process without numba's
 runtime and cached on disk, shared by every generated loop (docs/performance.md, "What is inlined").
-Adding a method is one new file with
-its dataclass and step, plus one line below.
+Adding a method is one new file with its dataclass and step, plus one line below.
 """
 
 from __future__ import annotations
