@@ -27,9 +27,9 @@ from cdprlab.experiment import load_experiment
 from cdprlab.simulation import simulate
 
 Row = dict[str, Any]
-LIMIT = Path(
-    os.environ.get("CDPRLAB_LIMIT_SPATIAL", Path(__file__).resolve().parents[3] / "shared/perf/limit_spatial.c")
-)
+# ../shared/perf beside the checkout (a worktree one level deeper finds it one level up)
+_BESIDE = [p / "shared/perf/limit_spatial.c" for p in Path(__file__).resolve().parents[2:4]]
+LIMIT = Path(os.environ.get("CDPRLAB_LIMIT_SPATIAL", next((p for p in _BESIDE if p.is_file()), _BESIDE[0])))
 TARGET = 1.5
 # "10 s run, 10 plant sub-step(s): ..." then "... -> 5244.4 ns/control step (min 4259.1) ..."
 _RUN = re.compile(r"10 s run,\s+(\d+) plant sub-step")
