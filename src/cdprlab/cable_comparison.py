@@ -152,12 +152,19 @@ def compare(duration: float | None = None) -> list[dict[str, Any]]:
 def markdown(rows: list[dict[str, Any]]) -> str:
     """The rows as a markdown table (SI values scaled to the units in the headers)."""
     head = ["case", "controller", "cables"] + [title for _, title, _ in COLUMNS] + ["cable-slack intervals", "status"]
+    body = [
+        [row["case"], row["controller"], row["cables"]]
+        + [f"{row[name] * scale:.4g}" for name, _, scale in COLUMNS]
+        + [str(row["slack_intervals"]), row["status"]]
+        for row in rows
+    ]
+    return markdown_table(head, body)
+
+
+def markdown_table(head: list[str], body: list[list[str]]) -> str:
+    """A markdown table of the header and the rows of cells (strings)."""
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for row in rows:
-        cells = [row["case"], row["controller"], row["cables"]]
-        cells += [f"{row[name] * scale:.4g}" for name, _, scale in COLUMNS]
-        cells += [str(row["slack_intervals"]), row["status"]]
-        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["| " + " | ".join(cells) + " |" for cells in body]
     return "\n".join(lines) + "\n"
 
 

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from cdprlab.cable_comparison import markdown_table
 from cdprlab.experiment import load_experiment
 
 #: (label, preset) of the two inverse kinematics
@@ -76,12 +77,13 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     """The rows as a markdown table (SI values scaled to the units in the headers)."""
     head = ["variant", "inverse kinematics"] + [title for _, title, _ in COLUMNS]
     head += ["infeasible feed-forward steps", "failed sag IKs", "status"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for row in rows:
-        cells = [row["variant"], row["ik"]] + [f"{row[name] * scale:.4g}" for name, _, scale in COLUMNS]
-        cells += [str(row["feedforward_infeasible_steps"]), str(row["sag_ik_failures"]), row["status"]]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    body = [
+        [row["variant"], row["ik"]]
+        + [f"{row[name] * scale:.4g}" for name, _, scale in COLUMNS]
+        + [str(row["feedforward_infeasible_steps"]), str(row["sag_ik_failures"]), row["status"]]
+        for row in rows
+    ]
+    return markdown_table(head, body)
 
 
 def main(argv: list[str] | None = None) -> None:
