@@ -12,6 +12,7 @@ $(BIN)/python:
 
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
+	$(BIN)/python -m compileall -q src  # byte code, as a non-editable install writes (PYTHONDONTWRITEBYTECODE)
 	touch $(STAMP)
 
 setup: $(STAMP)

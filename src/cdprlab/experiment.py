@@ -470,10 +470,10 @@ def experiment_from_mapping(data: dict[str, Any], source: str, base_dir: Path | 
 def _build_cables(robot_table: Any, exp_table: Any, robot_source: str, source: str, spatial: bool) -> Any:
     """The true plant's cable settings: the robot file's [cables] (checked in that file), then the
     experiment's [cables] on top (checked in the experiment); None when both are absent."""
-    from cdprlab.models.cable_plant import merge_tables, settings_from_mapping
-
     if robot_table is None and exp_table is None:
         return None
+    from cdprlab.models.cable_plant import merge_tables, settings_from_mapping
+
     if robot_table is not None:
         settings_from_mapping(robot_table, robot_source)
     settings = settings_from_mapping(merge_tables(robot_table, exp_table), source if exp_table else robot_source)
@@ -488,7 +488,7 @@ def _build_controller(data: dict[str, Any], source: str, base_dir: Path | None, 
     """The [controller] section, its gains checked for the robot's n degrees of freedom."""
     ctrl_data = dict(data.get("controller", {"type": "hold"}))
     kind = ctrl_data.get("type")
-    if kind not in CONTROLLERS:
+    if not isinstance(kind, str) or kind not in CONTROLLERS:
         raise ConfigError(
             source,
             "controller.type",

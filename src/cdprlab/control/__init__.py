@@ -15,25 +15,29 @@ from __future__ import annotations
 from typing import Any
 
 from cdprlab.control.base import parse_gain
-from cdprlab.control.baselines import ComputedTorque, RobustPID, SuperTwisting
-from cdprlab.control.constant import Hold, NoControl
-from cdprlab.control.fopid import FractionalPID
-from cdprlab.control.joint import JointSpacePD
-from cdprlab.control.smc import FractionalSMC
+from cdprlab.registry import LazyRegistry
 
-#: type name -> controller dataclass (the one registry of controllers)
-CONTROLLERS: dict[str, type] = {
-    "none": NoControl,
-    "hold": Hold,
-    "fosmc": FractionalSMC,
-    "pid": RobustPID,
-    "computed-torque": ComputedTorque,
-    "super-twisting": SuperTwisting,
-    "fopid": FractionalPID,
-    "joint-pd": JointSpacePD,
-}
+#: type name -> controller dataclass (the one registry of controllers), imported when first looked up
+CONTROLLERS = LazyRegistry(
+    {
+        "none": "cdprlab.control.constant:NoControl",
+        "hold": "cdprlab.control.constant:Hold",
+        "fosmc": "cdprlab.control.smc:FractionalSMC",
+        "pid": "cdprlab.control.baselines:RobustPID",
+        "computed-torque": "cdprlab.control.baselines:ComputedTorque",
+        "super-twisting": "cdprlab.control.baselines:SuperTwisting",
+        "fopid": "cdprlab.control.fopid:FractionalPID",
+        "joint-pd": "cdprlab.control.joint:JointSpacePD",
+    }
+)
 #: any registered controller (a frozen dataclass with check, build and allocates)
 Controller = Any
+
+
+def __getattr__(name: str) -> Any:
+    """The controller classes by name (``from cdprlab.control import FractionalSMC``), imported on use."""
+    return CONTROLLERS.attribute(name)
+
 
 __all__ = [
     "CONTROLLERS",

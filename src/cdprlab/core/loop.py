@@ -21,8 +21,10 @@ import hashlib
 import importlib.util
 import json
 import os
+import py_compile
 import sys
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 ROLES = (
@@ -171,20 +173,27 @@ def loop_source(steps: dict[str, str], template: str = TEMPLATE, roles: tuple[st
 
 @functools.lru_cache(maxsize=64)
 def _compiled(key: str, source: str, entry: str = "closed_loop") -> Any:
-    folder = cache_folder()
-    path = folder / f"{'loop' if entry == 'closed_loop' else 'step'}_{key}.py"
+    path = cache_folder() / f"{'loop' if entry == 'closed_loop' else 'step'}_{key}.py"
+    return getattr(import_generated(f"cdprlab_loop_{key}", path, source), entry)
+
+
+def import_generated(name: str, path: Path, source: str) -> ModuleType:
+    """Write ``source`` to ``path`` (atomically, when it differs) with its byte code beside it, and import it
+    as module ``name``. The byte code is written here because an environment that sets
+    PYTHONDONTWRITEBYTECODE would otherwise compile the module from source in every process."""
     if not path.is_file() or path.read_text() != source:
-        folder.mkdir(parents=True, exist_ok=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
         tmp.write_text(source)
         os.replace(tmp, path)  # atomic: a process that imports it sees a whole file
-    name = f"cdprlab_loop_{key}"
+    if not Path(importlib.util.cache_from_source(str(path))).is_file():
+        py_compile.compile(str(path), doraise=True)  # written atomically by py_compile
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    return getattr(module, entry)
+    return module
 
 
 @functools.lru_cache(maxsize=256)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import os
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -28,7 +27,7 @@ def generated_module(name: str, template: str, steps: dict[str, str], depends: t
     in place of ``{imports}``, written once to the loop cache folder and imported (numba caches beside it)."""
     import numba
 
-    from cdprlab.core.loop import cache_folder
+    from cdprlab.core.loop import cache_folder, import_generated
 
     lines = [f"from {m} import {f} as {role}" for role, (m, _, f) in ((r, s.partition(":")) for r, s in steps.items())]
     source = template.format(imports="\n".join(lines))
@@ -36,16 +35,4 @@ def generated_module(name: str, template: str, steps: dict[str, str], depends: t
     for dep in sorted({s.partition(":")[0] for s in steps.values()} | set(depends)):
         digest.update(dep.encode())
         digest.update(_module_source(dep))
-    folder = cache_folder()
-    path = folder / f"{name}_{digest.hexdigest()[:20]}.py"
-    if not path.is_file() or path.read_text() != source:
-        folder.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(source)
-        os.replace(tmp, path)  # atomic: a process that imports it sees a whole file
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+    return import_generated(name, cache_folder() / f"{name}_{digest.hexdigest()[:20]}.py", source)
