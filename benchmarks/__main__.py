@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
@@ -17,54 +16,13 @@ from typing import Any
 
 from benchmarks.closed_loop import SUITE
 from benchmarks.machine import machine_info
+from benchmarks.rows import fmt as _fmt
+from benchmarks.rows import markdown, text_table
 from benchmarks.sensing import SUITE as SENSING_SUITE
 from benchmarks.spatial import SUITE as SPATIAL_SUITE
 from benchmarks.spatial_loop import SUITE as SPATIAL_LOOP_SUITE
 
 HERE = Path(__file__).resolve().parent
-
-
-def _fmt(value: Any) -> str:
-    if isinstance(value, bool) or value is None:
-        return "" if value is None else ("yes" if value else "NO")
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "n/a"
-        if value == 0 or 0.01 <= abs(value) < 1e5:
-            return f"{value:.3g}" if abs(value) < 100 else f"{value:,.0f}"
-        return f"{value:.3g}"
-    return str(value)
-
-
-def markdown(rows: list[dict[str, Any]]) -> str:
-    lines = ["| group | benchmark | value | unit | target | meets |", "|---|---|---:|---|---|---|"]
-    for r in rows:
-        lines.append(
-            f"| {r['group']} | {r['name']} | {_fmt(r['value'])} | {r['unit']} "
-            f"| {r.get('target', '')} | {_fmt(r.get('meets'))} |"
-        )
-    return "\n".join(lines)
-
-
-def text_table(rows: list[dict[str, Any]]) -> str:
-    cols = [
-        [r["group"] for r in rows],
-        [r["name"] for r in rows],
-        [_fmt(r["value"]) for r in rows],
-        [r["unit"] for r in rows],
-        [r.get("target", "") for r in rows],
-        [_fmt(r.get("meets")) for r in rows],
-    ]
-    heads = ["group", "benchmark", "value", "unit", "target", "meets"]
-    widths = [max(len(h), *(len(c) for c in col)) for h, col in zip(heads, cols, strict=True)]
-    out = ["  ".join(h.ljust(w) for h, w in zip(heads, widths, strict=True))]
-    out.append("  ".join("-" * w for w in widths))
-    for i in range(len(rows)):
-        cells = [col[i] for col in cols]
-        out.append(
-            "  ".join(c.rjust(w) if j == 2 else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths, strict=True)))
-        )
-    return "\n".join(out)
 
 
 def fractional_rows(quick: bool) -> tuple[list[dict[str, Any]], str]:

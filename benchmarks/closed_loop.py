@@ -21,15 +21,11 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from benchmarks.rows import Row, row
 from cdprlab.experiment import load_experiment
 from cdprlab.simulation import simulate
 
-Row = dict[str, Any]
 NO_CHECK = {"simulation.check_workspace": False}
-
-
-def row(group: str, name: str, value: float, unit: str, target: str = "", ok: bool | None = None, **extra: Any) -> Row:
-    return {"group": group, "name": name, "value": value, "unit": unit, "target": target, "meets": ok, **extra}
 
 
 def _median(xs: list[float]) -> float:

@@ -327,7 +327,7 @@ def main(argv: list[str] | None = None) -> int:
     """Print the suite rows as the benchmark table (``--quick``: fewer samples and repeats)."""
     import argparse
 
-    from benchmarks.__main__ import text_table
+    from benchmarks.rows import text_table
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.sensing", description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer samples and repeats")

@@ -153,7 +153,7 @@ def cold_versus(base_src: Path, rounds: int = 1) -> dict[str, Any]:
 
 def versus_baseline(quick: bool) -> list[dict[str, Any]]:
     """Rows for benchmarks/__main__.py: ns per step, ratio to the baseline (target <= 1.10) and to C."""
-    from benchmarks.closed_loop import row
+    from benchmarks.rows import row
 
     got = measure(quick)
     rows = []

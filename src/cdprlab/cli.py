@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import errno
 import os
-import re
 import shlex
 import signal
 import sys
@@ -24,7 +23,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from cdprlab.errors import CdprlabError, ConfigError
+from cdprlab.errors import CdprlabError
 
 app = typer.Typer(
     add_completion=False,
@@ -44,20 +43,6 @@ SetOption = Annotated[
     list[str] | None,
     typer.Option("--set", help="override a key: --set controller.alpha=0.9 (repeatable)"),
 ]
-
-
-def parse_sets(items: list[str] | None) -> dict:
-    from cdprlab.config import check_plain
-    from cdprlab.experiment import parse_override_value
-
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ConfigError("--set", item, "expected key=value, e.g. --set controller.alpha=0.9")
-        key, value = item.split("=", 1)
-        out[key.strip()] = parse_override_value(value.strip())
-        check_plain(out[key.strip()], "--set", key.strip())
-    return out
 
 
 def print_summary(result, out: Path | None) -> None:
@@ -112,7 +97,7 @@ def run(
 
     Exits 3 (results written) when the run stopped early on an event or diverged.
     """
-    from cdprlab.experiment import load_experiment
+    from cdprlab.experiment import load_experiment, parse_sets
     from cdprlab.io import check_formats, output_folder
     from cdprlab.simulation import simulate
 
@@ -139,6 +124,7 @@ def robots(ctx: typer.Context) -> None:
     """List the robot presets."""
     if ctx.invoked_subcommand is not None:
         return
+    from cdprlab.config import preset_summary
     from cdprlab.robot import Robot, load_robot, preset_names, preset_path
 
     for name in preset_names():
@@ -150,7 +136,7 @@ def robots(ctx: typer.Context) -> None:
         else:
             console.print(
                 f"{name}: spatial, {r.cables} cables, 6 DOF, m = {r.mass} kg, r = {r.drum_radius} m. "
-                f"{_first_sentence(preset_path(name))}",
+                f"{preset_summary(preset_path(name))}",
                 markup=False,
             )
 
@@ -171,25 +157,14 @@ def robots_import(
     )
 
 
-def _first_sentence(path: Path) -> str:
-    """The leading comment block of a preset file, up to its first full stop."""
-    words = []
-    for line in path.read_text().splitlines():
-        if not line.startswith("#"):
-            break
-        words.append(line.lstrip("# ").strip())
-    text = " ".join(w for w in words if w)
-    end = re.search(r"\.\s+(?=[A-Z])", text)  # not at "eqs. 29"
-    return text if end is None else text[: end.start() + 1]
-
-
 @app.command()
 def experiments() -> None:
     """List the experiment presets."""
+    from cdprlab.config import preset_summary
     from cdprlab.experiment import preset_names, resolve_experiment
 
     for name in preset_names():
-        console.print(f"[bold]{name}[/bold]: {_first_sentence(resolve_experiment(name))}")
+        console.print(f"[bold]{name}[/bold]: {preset_summary(resolve_experiment(name))}")
 
 
 @app.command()
@@ -197,11 +172,12 @@ def studies() -> None:
     """List the study presets (for sweep, montecarlo and tune)."""
     from importlib import resources
 
+    from cdprlab.config import preset_summary
     from cdprlab.studies import preset_names
 
     folder = resources.files("cdprlab") / "data" / "studies"
     for name in preset_names():
-        console.print(f"[bold]{name}[/bold]: {_first_sentence(Path(str(folder / f'{name}.toml')))}")
+        console.print(f"[bold]{name}[/bold]: {preset_summary(Path(str(folder / f'{name}.toml')))}")
 
 
 @reproduce_app.command("paper")
@@ -232,6 +208,7 @@ def reproduce_spatial(
 
 def _reproduce(kind: str, build, out: str, set_: list[str] | None, quick: bool, force: bool) -> None:
     """Build one report into ``out`` atomically (cdprlab.io.output_folder) and print where it is."""
+    from cdprlab.experiment import parse_sets
     from cdprlab.io import output_folder
 
     start = time.perf_counter()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import re
 import tomllib
 import types
 import typing
@@ -335,3 +336,15 @@ def read_time_table(path: Path, source: str, key: str, columns: tuple[str, ...],
         start = "start at 0 and " if start_at_zero else ""
         raise ConfigError(source, key, f"{path}: times must {start}increase strictly")
     return data
+
+
+def preset_summary(path: Path) -> str:
+    """The leading comment block of a preset file, up to its first full stop (what the listings print)."""
+    words = []
+    for line in path.read_text().splitlines():
+        if not line.startswith("#"):
+            break
+        words.append(line.lstrip("# ").strip())
+    text = " ".join(w for w in words if w)
+    end = re.search(r"\.\s+(?=[A-Z])", text)  # not at "eqs. 29"
+    return text if end is None else text[: end.start() + 1]

@@ -355,6 +355,18 @@ def resolve_experiment(name_or_path: str | Path) -> Path:
     return Path(str(resources.files("cdprlab") / "data" / "experiments" / f"{text}.toml"))
 
 
+def parse_sets(items: list[str] | None) -> dict[str, Any]:
+    """The overrides of the command line's ``--set KEY=VALUE`` options (values as TOML: numbers, strings, arrays)."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ConfigError("--set", item, "expected key=value, e.g. --set controller.alpha=0.9")
+        key, value = item.split("=", 1)
+        out[key.strip()] = parse_override_value(value.strip())
+        config.check_plain(out[key.strip()], "--set", key.strip())
+    return out
+
+
 def parse_override_value(text: str) -> Any:
     """A --set value: a TOML value (number, bool, array, quoted string) or else a bare string."""
     try:

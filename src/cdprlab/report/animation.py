@@ -16,16 +16,11 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
+from cdprlab.report.figures import frame_indices  # noqa: E402
+
 
 def ffmpeg_available() -> bool:
     return shutil.which("ffmpeg") is not None
-
-
-def frame_indices(t: np.ndarray, fps: float, duration: float | None = None, speed: float = 1.0) -> np.ndarray:
-    """Sample indices of the frames: one frame per 1/fps s of video, ``speed`` s of simulation per s of video."""
-    end = float(t[-1]) if duration is None else min(float(t[-1]), float(t[0]) + duration)
-    times = np.arange(float(t[0]), end + 1e-9, speed / fps)
-    return np.unique(np.clip(np.searchsorted(t, times - 1e-12), 0, t.size - 1))
 
 
 def platform_outline(attachments: np.ndarray, thickness: float = 0.04) -> np.ndarray:

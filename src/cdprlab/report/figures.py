@@ -26,6 +26,13 @@ AXIS_COLORS = {"x": "tab:blue", "y": "tab:orange", "phi": "tab:green"}
 DENSE: dict[str, Any] = {"rasterized": True, "linewidth": 0.6}
 
 
+def frame_indices(t: np.ndarray, fps: float, duration: float | None = None, speed: float = 1.0) -> np.ndarray:
+    """Sample indices of the frames: one frame per 1/fps s of video, ``speed`` s of simulation per s of video."""
+    end = float(t[-1]) if duration is None else min(float(t[-1]), float(t[0]) + duration)
+    times = np.arange(float(t[0]), end + 1e-9, speed / fps)
+    return np.unique(np.clip(np.searchsorted(t, times - 1e-12), 0, t.size - 1))
+
+
 def _axes(ax: Axes | None, figsize=(5.0, 4.0)) -> Axes:
     if ax is None:
         _, ax = plt.subplots(figsize=figsize, layout="constrained")

@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from cdprlab.report.figures import DENSE, _dense_with_mean, _zoom_steady, plot_torques  # noqa: E402
+from cdprlab.report.figures import DENSE, _dense_with_mean, _zoom_steady, frame_indices, plot_torques  # noqa: E402
 
 AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")
 CONJ = np.array([1.0, -1.0, -1.0, -1.0])
@@ -262,8 +262,6 @@ def render_frames_3d(
     """Frames (height, width, 3) uint8 of a spatial run: frame, anchors, cables coloured by tension,
     platform (hull of its points), desired path (dashed) and traced path; for ``animate``'s writers."""
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
-
-    from cdprlab.report.animation import frame_indices
 
     robot = result.experiment.robot
     anchors = np.asarray(robot.anchors, float)

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from cdprlab.report.animation import frame_indices
+from cdprlab.report.figures import frame_indices
 from cdprlab.report.spatial_figures import frame_box, platform_faces, tension_bounds
 
 

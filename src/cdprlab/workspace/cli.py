@@ -85,13 +85,14 @@ def register(app: typer.Typer) -> None:
         timeout: TimeoutOpt = 10.0,
     ) -> None:
         """Compute a workspace (grid, margins, area / volume, boundary mesh, figures, report); resumable."""
-        from cdprlab.cli import _first_sentence, parse_sets
+        from cdprlab.config import preset_summary
+        from cdprlab.experiment import parse_sets
         from cdprlab.studies import open_executor
         from cdprlab.workspace.job import load_job, preset_folder, preset_names, run_job
 
         if list_:
             for name in preset_names():
-                console.print(f"[bold]{name}[/bold]: {_first_sentence(preset_folder() / f'{name}.toml')}")
+                console.print(f"[bold]{name}[/bold]: {preset_summary(preset_folder() / f'{name}.toml')}")
             return
         if not robot:
             raise ConfigError("workspace", "ROBOT", "name a workspace job or a robot (cdprlab workspace --list)")

@@ -24,10 +24,10 @@ from cdprlab.workspace.grid import boundary, evaluate, inside_measure
 
 def design_job(job, k: int):
     """The job of design ``k``: the base job with the design's robot overrides."""
-    from cdprlab.workspace.job import _load_robot
+    from cdprlab.workspace.pose import load_robot_for_job
 
     d = job.designs[k]
-    robot = _load_robot(job.robot_ref, d["robot_set"], job.source)
+    robot = load_robot_for_job(job.robot_ref, d["robot_set"], job.source)
     return dataclasses.replace(job, robot=robot, robot_set=d["robot_set"], designs=[], name=f"{job.name}: {d['label']}")
 
 
@@ -90,8 +90,6 @@ def run_designs(job, out: Path, executor: Executor | None, *, fresh: bool = Fals
         if progress is not None:
             progress(len(rows), len(job.designs))
     table = [rows[k] for k in range(len(job.designs))]
-    from cdprlab.workspace.job import summarise_designs
-
     summary = summarise_designs(job, table)
     if products:
         write_design_products(job, table, summary, out / "report")
@@ -188,3 +186,29 @@ def design_page(job, table, summary, fig_path: Path) -> str:
         ),  # fmt: skip
     ]
     return page(f"design study {job.name}", f"cdprlab {summary['cdprlab_version']}", body)
+
+
+def summarise_designs(job, table: list[dict[str, Any]]) -> dict[str, Any]:
+    """The summary of a design study: per design its label, overrides and area / volume."""
+    import cdprlab
+    from cdprlab.workspace.pose import get_model
+
+    model = get_model(job.robot)
+    units = dict(zip(model.names, model.units, strict=True))
+    axis_units = [units[a] for a, _ in job.grid.axes]
+    q = len(job.grid.axes)
+    best = max(table, key=lambda r: r["measure_grid"]) if table else None
+    return {
+        "name": job.name,
+        "robot": job.robot_ref,
+        "kind": job.analysis.kind,
+        "margin_unit": job.analysis.unit,
+        "wrench_set": None if job.analysis.wrench_set is None else job.analysis.wrench_set.describe(),
+        "grid": {a: [v[0], v[-1], len(v)] for a, v in job.grid.axes},
+        "fixed": dict(job.grid.fixed),
+        "measure_name": "area" if q == 2 else "volume",
+        "measure_unit": "*".join(axis_units) if len(set(axis_units)) > 1 else f"{axis_units[0]}^{q}",
+        "designs": [{k: r[k] for k in ("label", "robot_set", "inside", "measure_grid", "measure_rays")} for r in table],
+        "largest": None if best is None else best["label"],
+        "cdprlab_version": cdprlab.__version__,
+    }

@@ -48,7 +48,7 @@ import numpy as np
 from cdprlab import config
 from cdprlab.errors import ConfigError
 from cdprlab.workspace.grid import KINDS, Analysis, Grid, boundary, evaluate, inside_measure, orientation_rows
-from cdprlab.workspace.pose import WrenchSet, get_model
+from cdprlab.workspace.pose import WrenchSet, get_model, load_robot_for_job
 
 KNOWN = {"name", "robot", "kind", "robot_set", "grid", "wrench_set", "payload", "interference", "orientations",
          "design", "boundary", "chunk_size"}  # fmt: skip
@@ -211,7 +211,7 @@ def job_from_mapping(data: dict[str, Any], source: str, **opt: Any) -> Workspace
     robot_ref = str(data["robot"])
     robot_set = dict(data.get("robot_set", {}))
     robot_set.update(opt.get("robot_set") or {})
-    robot = _load_robot(robot_ref, robot_set, source)
+    robot = load_robot_for_job(robot_ref, robot_set, source)
     model = get_model(robot)
     kind = str(opt.get("kind") or data.get("kind") or "closure")
     if kind not in KINDS:
@@ -273,7 +273,7 @@ def job_from_mapping(data: dict[str, Any], source: str, **opt: Any) -> Workspace
         label = str(d.get("label", f"design {k}"))
         changes = {**robot_set, **dict(d.get("robot_set", {}))}
         try:
-            _load_robot(robot_ref, changes, source)
+            load_robot_for_job(robot_ref, changes, source)
         except ConfigError as exc:
             raise ConfigError(source, f"design[{k}] ({label})", exc.problem) from None
         designs.append({"label": label, "robot_set": changes})
@@ -284,17 +284,6 @@ def _number(v: Any, source: str, key: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise ConfigError(source, key, f"must be a number, got {v!r}")
     return float(v)
-
-
-def _load_robot(ref: str, overrides: dict[str, Any], source: str):
-    from cdprlab.robot import load_robot
-
-    try:
-        return load_robot(ref, overrides)
-    except ConfigError as exc:
-        if exc.key and overrides and exc.key.split(".")[0] in overrides:
-            raise ConfigError(exc.source, exc.key, f"{exc.problem} (set by --set / robot_set)") from None
-        raise
 
 
 def _wrench_set_from(ws: dict[str, Any], n: int, source: str) -> WrenchSet:
@@ -513,28 +502,3 @@ def summarise(job: WorkspaceJob, cols: dict[str, np.ndarray], bnd, t_grid: float
             "rays_on_the_box": int(np.count_nonzero(bnd.capped)),
         }
     return out
-
-
-def summarise_designs(job: WorkspaceJob, table: list[dict[str, Any]]) -> dict[str, Any]:
-    """The summary of a design study: per design its label, overrides and area / volume."""
-    import cdprlab
-
-    model = get_model(job.robot)
-    units = dict(zip(model.names, model.units, strict=True))
-    axis_units = [units[a] for a, _ in job.grid.axes]
-    q = len(job.grid.axes)
-    best = max(table, key=lambda r: r["measure_grid"]) if table else None
-    return {
-        "name": job.name,
-        "robot": job.robot_ref,
-        "kind": job.analysis.kind,
-        "margin_unit": job.analysis.unit,
-        "wrench_set": None if job.analysis.wrench_set is None else job.analysis.wrench_set.describe(),
-        "grid": {a: [v[0], v[-1], len(v)] for a, v in job.grid.axes},
-        "fixed": dict(job.grid.fixed),
-        "measure_name": "area" if q == 2 else "volume",
-        "measure_unit": "*".join(axis_units) if len(set(axis_units)) > 1 else f"{axis_units[0]}^{q}",
-        "designs": [{k: r[k] for k in ("label", "robot_set", "inside", "measure_grid", "measure_rays")} for r in table],
-        "largest": None if best is None else best["label"],
-        "cdprlab_version": cdprlab.__version__,
-    }

@@ -250,3 +250,15 @@ def platform_penetration(robot, X):
             model.hull_offsets, out,
         )  # fmt: skip
     return _out(out, single)
+
+
+def load_robot_for_job(ref: str, overrides: dict, source: str):
+    """The robot of a workspace job with its ``robot_set`` overrides (their errors say where they were set)."""
+    from cdprlab.robot import load_robot
+
+    try:
+        return load_robot(ref, overrides)
+    except ConfigError as exc:
+        if exc.key and overrides and exc.key.split(".")[0] in overrides:
+            raise ConfigError(exc.source, exc.key, f"{exc.problem} (set by --set / robot_set)") from None
+        raise
