@@ -15,7 +15,7 @@ and its hefty twin against cogiro-pick (ideal). The presets cite their sources.
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,23 +51,6 @@ CASES: tuple[CableCase, ...] = (
 )
 
 
-@dataclass(frozen=True)
-class Compensation:
-    """A controller that knows about sag against one that does not, on the same true plant: two experiment
-    presets (``rigid``: the controller's rigid-cable model; ``compensated``: with sag compensation)."""
-
-    key: str
-    label: str
-    rigid: str
-    compensated: str
-    overrides: dict[str, Any] = field(default_factory=dict)
-
-
-#: The sag-compensation comparisons; an entry whose presets are not installed is left out of the report.
-#: One more entry, e.g. Compensation("sagff", "CoGiRo pick, catenary steel", "cogiro-sag", "<its preset>"),
-#: adds a section to ``cdprlab reproduce cables`` (issue 13, item 5).
-COMPENSATION: tuple[Compensation, ...] = ()
-
 #: (key, name, overrides): the presets' FO-SMC and its alpha = 1 twin, last wins over the user's overrides
 CONTROLLERS: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("fosmc", "FO-SMC", {}),
@@ -93,13 +76,18 @@ def experiment(variant: str, controller: str, overrides: dict[str, Any] | None =
 
 def run_command(variant: str, controller: str, overrides: dict[str, Any] | None = None) -> str:
     """The ``cdprlab run`` command line of one run (its preset with every override as --set)."""
+    preset, own = VARIANTS[variant] if variant in VARIANTS else (variant, {})
+    ctrl = dict(next(c for k, _n, c in CONTROLLERS if k == controller))
+    return preset_command(preset, {**own, **(overrides or {}), **ctrl})
+
+
+def preset_command(preset: str, overrides: dict[str, Any]) -> str:
+    """``cdprlab run PRESET --set KEY=VALUE ...``, quoted for a POSIX shell."""
     import json
     import shlex
 
-    preset, own = VARIANTS[variant] if variant in VARIANTS else (variant, {})
-    ctrl = dict(next(c for k, _n, c in CONTROLLERS if k == controller))
     parts = ["cdprlab", "run", preset]
-    for k, v in {**own, **(overrides or {}), **ctrl}.items():
+    for k, v in overrides.items():
         parts += ["--set", f"{k}={json.dumps(v) if not isinstance(v, str) else v}"]
     return shlex.join(parts)
 

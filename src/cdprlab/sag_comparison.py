@@ -12,6 +12,7 @@ allocations and failed catenary IKs. docs/cables.md ("Joint-space control") show
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -36,31 +37,42 @@ COLUMNS = (
 )
 
 
-def compare_sag_compensation(duration: float | None = None) -> list[dict[str, Any]]:
+def compare_sag_compensation(
+    duration: float | None = None,
+    overrides: dict[str, Any] | None = None,
+    results: dict[tuple[str, str], Any] | None = None,
+    progress: Callable[[], None] | None = None,
+) -> list[dict[str, Any]]:
     """One row per (inverse kinematics, variant), computed from its run.
+
+    ``overrides`` (dotted keys) apply to every run before the variant's own; ``results``, when given, receives
+    each run's Result under (variant, ik); ``progress`` is called after each run.
 
     Returns
     -------
     list of dict
-        ``ik``, ``variant``, ``preset``, ``overrides``, ``rmse``, ``max_error``, ``final_error`` (m, the
-        position error |p_d - p| at the last sample), ``tension_min``, ``tension_max`` (N),
+        ``ik``, ``variant``, ``preset``, ``overrides`` (every override of the run), ``rmse``, ``max_error``,
+        ``final_error`` (m, the position error |p_d - p| at the last sample), ``tension_min``, ``tension_max`` (N),
         ``feedforward_infeasible_steps``, ``sag_ik_failures``, ``status``.
     """
     from cdprlab.simulation import simulate
 
-    extra = {} if duration is None else {"simulation.duration": duration}
+    extra = dict(overrides or {}) | ({} if duration is None else {"simulation.duration": duration})
     rows = []
     for variant, over in VARIANTS:
         for ik, preset in PRESETS:
-            exp = load_experiment(preset, {**extra, **over})
+            every = {**extra, **over}
+            exp = load_experiment(preset, every)
             result = simulate(exp, check=True)
+            if results is not None:
+                results[(variant, ik)] = result
             metrics = result.metrics(["rmse", "max_error"])
             rows.append(
                 {
                     "ik": ik,
                     "variant": variant,
                     "preset": preset,
-                    "overrides": dict(over),
+                    "overrides": every,
                     **metrics,
                     "final_error": float(np.linalg.norm(result.error[-1, :3])),
                     "tension_min": float(result.tension.min()),
@@ -70,6 +82,8 @@ def compare_sag_compensation(duration: float | None = None) -> list[dict[str, An
                     "status": result.message,
                 }
             )
+            if progress is not None:
+                progress()
     return rows
 
 

@@ -18,7 +18,8 @@ from cdprlab.report import findings as fnd
 
 OVERRIDES = {"simulation.duration": 0.3}
 SAMPLES = 2
-FIGURES = ("tracking_error", "tensions_elastic", "tensions_hefty", "tensions_catenary", "sag", "montecarlo")
+FIGURES = ("tracking_error", "tensions_elastic", "tensions_hefty", "tensions_catenary", "sag", "montecarlo",
+           "sag_compensation")  # fmt: skip
 
 
 @pytest.fixture(scope="session")
@@ -60,8 +61,8 @@ def test_the_folder_holds_every_product(cables_report):
     assert not list(out.parent.glob(".cables.tmp-*"))  # the atomic build folder is gone
     page = (out / "report.html").read_text()
     assert page.count('<img src="data:image/png;base64,') == len(FIGURES)
-    # no sag-compensation presets on this branch: no such section
-    assert 'id="compensation"' not in page
+    assert 'id="compensation"' in page
+    assert (out / "sag_compensation.csv").is_file()
 
 
 def test_the_runs_are_the_presets_with_ideal_and_real_cables(cables_report):
@@ -218,19 +219,46 @@ def test_montecarlo_words_flip_with_the_numbers():
     )
 
 
-def test_the_compensation_hook_adds_a_section(monkeypatch):
-    """One more COMPENSATION entry whose presets exist is a comparison of the report; a missing preset is not."""
-    from cdprlab.report import cables as R
+def test_the_sag_compensation_rows_are_the_runs_read_back(cables_report):
+    """Every row of sag_compensation.csv is the metrics.csv of its run folder (the joint-space runs of
+    cdprlab.sag_comparison, with the report's duration), and the page shows its RMS error."""
+    from cdprlab import sag_comparison as SC
+    from cdprlab.experiment import load_experiment
 
-    entries = (
-        CC.Compensation("x", "CoGiRo", "cogiro-sag", "cogiro-pick"),
-        CC.Compensation("y", "CoGiRo", "cogiro-sag", "no-such-preset"),
-    )
-    monkeypatch.setattr(CC, "COMPENSATION", entries)
-    assert [c.key for c in R.installed_compensation()] == ["x"]
-    rep = R.CableReport(overrides={}, quick=True, compensation=R.installed_compensation())
-    variants = [v for v, _o in R._variants(rep)]
-    assert variants == list(CC.VARIANTS)  # both presets are runs already: no run twice
+    with open(cables_report / "sag_compensation.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(SC.VARIANTS) * len(SC.PRESETS)
+    page = html.unescape((cables_report / "report.html").read_text())
+    for i, row in enumerate(rows):
+        folder = cables_report / "runs" / f"{row['preset']}-{i // len(SC.PRESETS) + 1}"
+        exp = load_experiment(folder / "experiment.toml")
+        assert exp.controller.type == "joint-pd" and exp.simulation.duration == OVERRIDES["simulation.duration"]
+        m = _metrics(folder)
+        assert float(row["rmse"]) == pytest.approx(m["rmse"], rel=1e-12)
+        assert float(row["max_error"]) == pytest.approx(m["max_error"], rel=1e-12)
+        assert _n(float(row["rmse"]) * 1e3) in page
+
+
+def test_the_sag_compensation_words_flip_with_the_numbers():
+    from cdprlab import sag_comparison as SC
+    from cdprlab.report.cables import compensation_findings
+
+    (rigid, _p), (sag, _q) = SC.PRESETS
+    variant = SC.VARIANTS[0][0]
+
+    def rows(rigid_rmse: float, sag_rmse: float) -> list[dict]:
+        base = {"variant": variant, "max_error": 1e-2, "final_error": 1e-3, "feedforward_infeasible_steps": 0,
+                "sag_ik_failures": 0, "status": "completed"}  # fmt: skip
+        return [{**base, "ik": rigid, "rmse": rigid_rmse}, {**base, "ik": sag, "rmse": sag_rmse}]
+
+    better = [f.text for _s, c, f in compensation_findings(rows(15.5e-3, 0.26e-3)) if c == "better"]
+    assert any(f"{variant}: the IK with sag has a lower RMS position error than the rigid IK: 0.2600 against "
+               "15.50 mm" in t for t in better)  # fmt: skip
+    worse = [f.text for _s, c, f in compensation_findings(rows(0.26e-3, 15.5e-3)) if c == "worse"]
+    assert any(f"{variant}: the IK with sag has a higher RMS position error than the rigid IK" in t for t in worse)
+    failed = rows(1e-3, 1e-3)
+    failed[1]["sag_ik_failures"] = 4
+    assert any("4 failed catenary IK solves" in f.text for _s, _c, f in compensation_findings(failed))
 
 
 def test_the_sag_seen_from_the_anchor_is_the_sag_of_the_cable():

@@ -2,8 +2,9 @@
 
 Runs the cases of :mod:`cdprlab.cable_comparison` (IPAnema 3's helix on ideal and on elastic Dyneema
 cables; CoGiRo's pick on ideal, hefty and catenary steel cables), each under the presets' FO-SMC
-(alpha = 0.8) and the SMC (alpha = 1), the sag-compensation comparisons of
-:data:`cdprlab.cable_comparison.COMPENSATION` whose presets are installed, and the Monte Carlo study
+(alpha = 0.8) and the SMC (alpha = 1), the sag compensation of a joint-space controller
+(:mod:`cdprlab.sag_comparison`: CoGiRo's joint-space drum PD with the rigid IK against the IK with sag), and the
+Monte Carlo study
 ``cogiro-steel-modulus`` over the steel's Young's modulus in the published 17-120 GPa range (with the
 studies engine; its own report lands in ``montecarlo/``). Every run writes its resolved experiment
 and time series under ``runs/<name>``; every sentence of the page is generated from the numbers.
@@ -22,8 +23,10 @@ from rich.console import Console
 
 import cdprlab
 from cdprlab import cable_comparison as CC
+from cdprlab import sag_comparison as SC
 from cdprlab.control import FractionalSMC
 from cdprlab.errors import ConfigError
+from cdprlab.experiment import load_experiment
 from cdprlab.io import atomic_folder
 from cdprlab.report import findings as fnd
 from cdprlab.report import html as H
@@ -107,7 +110,8 @@ class CableReport:
     overrides: dict[str, Any]
     quick: bool
     runs: dict[str, CableRun] = field(default_factory=dict)
-    compensation: list[CC.Compensation] = field(default_factory=list)
+    sag_rows: list[dict[str, Any]] = field(default_factory=list)  # cdprlab.sag_comparison's rows
+    sag_results: dict[tuple[str, str], Any] = field(default_factory=dict)  # (variant, ik) -> Result
     study: Any = None  # the Monte Carlo study as run (cdprlab.studies.Study)
     mc_rows: list[dict[str, Any]] = field(default_factory=list)
     mc_text: str = ""  # the study file as run
@@ -120,24 +124,18 @@ class CableReport:
         return self.runs[f"{variant}-{ckey}"]
 
 
-def installed_compensation() -> list[CC.Compensation]:
-    """The entries of cable_comparison.COMPENSATION whose two presets are installed."""
-    from cdprlab.experiment import preset_names
-
-    names = set(preset_names())
-    return [c for c in CC.COMPENSATION if c.rigid in names and c.compensated in names]
-
-
 def _variants(rep: CableReport) -> list[tuple[str, dict[str, Any]]]:
-    """(variant, its extra overrides) of every run, each once: the cases' then the compensation presets."""
+    """(variant, its extra overrides) of every FO-SMC / SMC run, each once."""
     out: dict[str, dict[str, Any]] = {}
     for case in CC.CASES:
         out.setdefault(case.ideal, {})
         out.setdefault(case.real, {})
-    for comp in rep.compensation:
-        out.setdefault(comp.rigid, dict(comp.overrides))
-        out.setdefault(comp.compensated, dict(comp.overrides))
     return list(out.items())
+
+
+def sag_overrides(rep: CableReport) -> dict[str, Any]:
+    """The user's overrides that the joint-space runs take: all but the [controller] ones (those are FO-SMC's)."""
+    return {k: v for k, v in rep.overrides.items() if k.split(".")[0] != "controller"}
 
 
 def _check_experiments(rep: CableReport) -> None:
@@ -156,6 +154,9 @@ def _check_experiments(rep: CableReport) -> None:
                 raise ConfigError(
                     "--set", "controller.alpha", "the report compares FO-SMC (alpha != 1) with SMC (alpha = 1); got 1"
                 )
+    for _label, preset in SC.PRESETS:
+        for _variant, over in SC.VARIANTS:
+            load_experiment(preset, {**sag_overrides(rep), **over})
 
 
 def montecarlo_study(overrides: dict[str, Any], samples: int | None, fo_alpha: float) -> tuple[Any, str]:
@@ -213,7 +214,6 @@ def reproduce_cables(
     out = Path(out)
     rep = CableReport(overrides=dict(overrides or {}), quick=quick, started=time.perf_counter())
     rep.date = P.now()
-    rep.compensation = installed_compensation()
     _check_experiments(rep)
     fo_alpha = float(CC.experiment("cogiro-sag", "fosmc", rep.overrides).controller.alpha)  # type: ignore[attr-defined]
     n_mc = samples if samples is not None else (QUICK_SAMPLES if quick else None)
@@ -222,6 +222,7 @@ def reproduce_cables(
     progress = P.progress_bar(console)
     with atomic_folder(out) as tmp, progress:
         t_main = progress.add_task("runs", start=False, total=len(variants) * len(CC.CONTROLLERS))
+        t_sag = progress.add_task("sag compensation", start=False, total=len(SC.VARIANTS) * len(SC.PRESETS))
         t_mc = progress.add_task("Monte Carlo over E", start=False, total=rep.study.samples * 2)
         t_rep = progress.add_task("figures and report", start=False, total=1)
         progress.start_task(t_main)
@@ -235,6 +236,12 @@ def reproduce_cables(
                 rep.runs[run.key] = run
                 result.write(tmp / "runs" / run.key)
                 progress.advance(t_main)
+        progress.start_task(t_sag)
+        rep.sag_rows = SC.compare_sag_compensation(
+            overrides=sag_overrides(rep), results=rep.sag_results, progress=lambda: progress.advance(t_sag)
+        )
+        for i, row in enumerate(rep.sag_rows):
+            rep.sag_results[(row["variant"], row["ik"])].write(tmp / "runs" / sag_run_key(row, i))
         progress.start_task(t_mc)
         mc = tmp / "montecarlo"
         mc.mkdir()
@@ -249,7 +256,8 @@ def reproduce_cables(
         progress.advance(t_rep)
     if console is not None:
         console.print(
-            f"[bold]{out}[/bold]: report.html, comparison.csv/.md, findings.json, figures/, montecarlo/, runs/"
+            f"[bold]{out}[/bold]: report.html, comparison.csv/.md, sag_compensation.csv, findings.json, figures/, "
+            "montecarlo/, runs/"
         )
     return out
 
@@ -310,15 +318,10 @@ def _figures(rep: CableReport, folder: Path) -> list[Path]:
     smc, fo = mc_controllers(rep.study)
     fig = CF.plot_montecarlo(rep.mc_rows, (smc, fo), f"{STUDY}: {rep.study.samples} samples of E, paired")
     files += save_figure(fig, folder / "montecarlo", formats, dpi)
-    for comp in rep.compensation:
-        runs = {
-            f"{rep.run(v, c).name}, {v}": rep.run(v, c).result
-            for c, _n, _o in CC.CONTROLLERS
-            for v in (comp.rigid, comp.compensated)
-        }
-        files += save_figure(
-            SF.plot_controller_comparison({comp.label: runs}), folder / f"compensation_{comp.key}", formats, dpi
-        )
+    cases = {variant: {ik: rep.sag_results[(variant, ik)] for ik, _p in SC.PRESETS} for variant, _o in SC.VARIANTS}
+    fig = SF.plot_controller_comparison(cases)
+    fig.suptitle("position and rotation error: the rigid IK against the IK with sag", fontsize=11)
+    files += save_figure(fig, folder / "sag_compensation", formats, dpi)
     return files
 
 
@@ -366,10 +369,12 @@ def _tables(rep: CableReport, folder: Path) -> list[Path]:
             for i in range(t.size)
         ]
         rows_path = P.write_csv(sag_rows, folder / "sag.csv")
+    sag_path = P.write_csv([{k: v for k, v in r.items() if k != "overrides"} for r in rep.sag_rows],
+                           folder / "sag_compensation.csv")  # fmt: skip
     found = [{"section": s, "category": c, "text": f.text} for s, c, f in all_findings(rep)]
     found_path = folder / "findings.json"
     found_path.write_text(json.dumps(found, indent=2, ensure_ascii=False) + "\n")
-    return [csv_path, md_path, found_path] + ([rows_path] if rep.sags else [])
+    return [csv_path, md_path, sag_path, found_path] + ([rows_path] if rep.sags else [])
 
 
 # ----------------------------------------------------------------- the words, from the numbers
@@ -563,36 +568,54 @@ def montecarlo_findings(rows: list[dict[str, Any]], smc: str, fo: str) -> list[f
     return out
 
 
-def compensation_findings(rep: CableReport) -> list[tuple[str, str, fnd.Finding]]:
-    """Per installed sag-compensation entry and controller: the compensated controller against the rigid one."""
+def sag_run_key(row: dict[str, Any], index: int) -> str:
+    """The runs/ folder of one joint-space run: its preset and its variant's position."""
+    return f"{row['preset']}-{index // len(SC.PRESETS) + 1}"
+
+
+#: (metric, name in the text, scale, unit): the IK with sag against the rigid IK (lower is better)
+SAG_COMPARED = (
+    ("rmse", "RMS position error", 1e3, "mm"),
+    ("max_error", "largest position error", 1e3, "mm"),
+    ("final_error", "position error at the goal", 1e3, "mm"),
+)
+
+
+def compensation_findings(rows: list[dict[str, Any]]) -> list[tuple[str, str, fnd.Finding]]:
+    """Per variant of :mod:`cdprlab.sag_comparison` and compared metric: the IK with sag against the rigid IK."""
+    (rigid, _p), (sag, _q) = SC.PRESETS
     out = []
-    for comp in rep.compensation:
-        for ckey, _n, _c in CC.CONTROLLERS:
-            rigid, comped = rep.run(comp.rigid, ckey), rep.run(comp.compensated, ckey)
-            for metric, label, scale, unit, lower in COMPARED[:3]:
-                cat, f = S.compare_metric(
-                    comped.metrics[metric],
-                    rigid.metrics[metric],
-                    f"{comp.compensated} ({rigid.name})",
-                    f"{comp.rigid}",
-                    comp.label,
-                    label,
-                    scale,
-                    unit,
-                    lower,
-                )
-                out.append(("compensation", cat, f))
+    for variant, _o in SC.VARIANTS:
+        by_ik = {r["ik"]: r for r in rows if r["variant"] == variant}
+        if rigid not in by_ik or sag not in by_ik:
+            continue
+        for metric, label, scale, unit in SAG_COMPARED:
+            cat, f = S.compare_metric(
+                by_ik[sag][metric], by_ik[rigid][metric], "the IK with sag", "the rigid IK", variant, label, scale,
+                unit, True,
+            )  # fmt: skip
+            out.append(("compensation", cat, f))
+        for ik, row in by_ik.items():
+            for key, what in (("feedforward_infeasible_steps", "infeasible feed-forward allocations"),
+                              ("sag_ik_failures", "failed catenary IK solves")):  # fmt: skip
+                if row[key]:
+                    out.append(("compensation", "n/a", fnd.Finding(f"{variant}, {ik}: {row[key]} {what}.", "warning")))
     return out
 
 
 def all_findings(rep: CableReport) -> list[tuple[str, str, fnd.Finding]]:
     """Every sentence of the page with its section and category."""
     smc, fo = mc_controllers(rep.study)
-    out = case_findings(rep) + compensation_findings(rep)
+    out = case_findings(rep) + compensation_findings(rep.sag_rows)
     out += [("montecarlo", "n/a", f) for f in montecarlo_findings(rep.mc_rows, smc, fo)]
     for run in rep.runs.values():
         if run.result.status != "completed":
             out.append(("warning", "n/a", fnd.Finding(f"{run.label}: {run.result.message}.", "warning")))
+    for row in rep.sag_rows:
+        if row["status"] != "completed":
+            out.append(
+                ("warning", "n/a", fnd.Finding(f"{row['preset']} ({row['variant']}): {row['status']}.", "warning"))
+            )
     return out
 
 
@@ -663,6 +686,18 @@ def _runs_table(rep: CableReport) -> str:
              CC.run_command(run.variant, run.ckey, extra)]
         )  # fmt: skip
     return H.table(header, rows, numeric=[False, False] + [True] * len(COUNTERS) + [False, False])
+
+
+def _sag_table(rep: CableReport) -> str:
+    header = ["variant", "inverse kinematics", *[t for _k, t, _s in SC.COLUMNS], "infeasible feed-forward steps",
+              "failed sag IKs", "status", "command"]  # fmt: skip
+    rows = [
+        [r["variant"], r["ik"], *[P.number(r[k] * sc) for k, _t, sc in SC.COLUMNS], r["feedforward_infeasible_steps"],
+         r["sag_ik_failures"], r["status"], CC.preset_command(r["preset"], r["overrides"])]
+        for r in rep.sag_rows
+    ]  # fmt: skip
+    numeric = [False, False] + [True] * (len(SC.COLUMNS) + 2) + [False, False]
+    return H.table(header, rows, numeric=numeric)
 
 
 def _mc_table(rep: CableReport) -> str:
@@ -784,15 +819,29 @@ def render(rep: CableReport, folder: Path, out: Path | None = None) -> str:
             anchor="montecarlo",
         )
     )
-    if rep.compensation:
-        comp_parts = [H.findings_list([f for s, _c, f in found if s == "compensation"])]
-        for comp in rep.compensation:
-            comp_parts.append(
-                H.figure(
-                    figs / f"compensation_{comp.key}.png", f"{comp.label}: {comp.rigid} against {comp.compensated}."
-                )
-            )
-        body.append(H.section("A controller that knows about sag", *comp_parts, anchor="compensation"))
+    body.append(
+        H.section(
+            "A controller that knows about sag",
+            H.paragraph(
+                "What large suspended robots run: the drum encoders servoed to the drum angles that the inverse "
+                "kinematics gives for the desired pose, with the allocated tensions as feed-forward (the joint-space "
+                "drum PD of cdprlab.control.joint). CoGiRo moves point to point on the catenary steel of cogiro-sag "
+                "(payload 10 % heavier than the controller's model) with the rigid IK (the chord, cogiro-sag-joint) "
+                "and with the IK with sag (the catenary's unstrained length under the allocated tension, "
+                "cogiro-sag-compensated); the exact payload and a 10x stiffer drum loop separate the sag from the "
+                "model error. The report's --set overrides apply here except the [controller] ones (FO-SMC's). "
+                "`python -m cdprlab.sag_comparison` prints the same table."
+            ),
+            H.findings_list([f for s, _c, f in found if s == "compensation"]),
+            _sag_table(rep),
+            H.figure(
+                figs / "sag_compensation.png",
+                "Position error |p_d - p| and rotation error against time, one row per variant: the rigid IK "
+                "against the IK with sag.",
+            ),
+            anchor="compensation",
+        )
+    )
     body.append(H.section("Runs, events and the commands that repeat them", _runs_table(rep), anchor="runs"))
     body.append(
         P.assumptions_section(

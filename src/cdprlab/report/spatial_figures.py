@@ -126,7 +126,8 @@ def plot_tensions_bounded(result, ax: Axes | None = None) -> Axes:
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("cable tension τ (N)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=6, ncol=4, loc="upper center")
+    # below the axes: with 8 cables a legend inside covers the tensions and the top tick labels
+    ax.legend(fontsize=6, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     ax.set_title("(d) cable tensions", fontsize=10)
     return ax
 
