@@ -238,6 +238,8 @@ def compile_and_load(quick: bool) -> list[Row]:
 
 def cli_run(quick: bool) -> list[Row]:
     """The second ``cdprlab run paper-case2`` in a fresh process (cache warm), writing its folder."""
+    from benchmarks.launch_pair import PROBE
+
     exe = Path(sys.executable).with_name("cdprlab")
     if not exe.exists():
         return [row("compile", "cdprlab run (CLI not installed next to python)", float("nan"), "s")]
@@ -254,7 +256,7 @@ def cli_run(quick: bool) -> list[Row]:
         for i in range(1 if quick else 3):
             launched = time.time()
             done = subprocess.run(
-                [sys.executable, "-c", _CLI_PROBE, "run", "paper-case2", "--out", f"{tmp}/p{i}"],
+                [sys.executable, "-c", PROBE, "run", "paper-case2", "--out", f"{tmp}/p{i}"],
                 capture_output=True,
                 text=True,
                 check=True,
@@ -272,28 +274,6 @@ def cli_run(quick: bool) -> list[Row]:
             _median(to_loop) < 1.0,
         ),
     ]
-
-
-# `cdprlab run ...` (cdprlab.cli.main) with the compiled loop wrapped to print when it starts
-_CLI_PROBE = """
-import sys, time
-import cdprlab.simulation as S
-
-class _Probe:
-    def __init__(self, dispatcher):
-        self._d = dispatcher
-    def __getattr__(self, name):
-        return getattr(self._d, name)
-    def __call__(self, *args):
-        print("LOOP_START", time.time(), file=sys.stderr, flush=True)
-        return self._d(*args)
-
-_compiled_loop = S.compiled_loop
-S.compiled_loop = lambda steps: _Probe(_compiled_loop(steps))
-from cdprlab.cli import main
-sys.argv = ["cdprlab", *sys.argv[1:]]
-main()
-"""
 
 
 def batch(quick: bool) -> list[Row]:
