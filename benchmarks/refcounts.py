@@ -52,10 +52,19 @@ def count(preset: str, duration: float) -> tuple[int, int]:
             ["gdb", "-q", "-batch", "-p", pid, "-x", str(script)], capture_output=True, text=True, timeout=1200
         ).stdout
         proc.wait(timeout=60)
-    hits = [int(line.split()[3]) for line in out.splitlines() if "already hit" in line]
-    if len(hits) != 2:
-        raise RuntimeError(f"gdb did not report both breakpoints:\n{out}")
-    return hits[0], hits[1]
+    # `info breakpoints` names each breakpoint on a line of its own and adds "already hit N times" only for N > 0
+    hits: dict[int, int] = {}
+    current = None
+    for line in out.splitlines():
+        head = line.split()
+        if head and head[0] in ("1", "2") and "breakpoint" in line:
+            current = int(head[0])
+            hits[current] = 0
+        elif current is not None and "already hit" in line:
+            hits[current] = int(head[3])
+    if set(hits) != {1, 2}:
+        raise RuntimeError(f"gdb did not list both breakpoints:\n{out}")
+    return hits[1], hits[2]
 
 
 def main(argv: list[str]) -> int:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from cdprlab.core.kernels import JIT, JIT_INLINE
 from cdprlab.errors import ConfigError, KinematicsError
 from cdprlab.models.spatial import quat_exp, quat_log, quat_multiply, quat_to_matrix
 
@@ -34,7 +35,7 @@ FK_CONVERGED, FK_MAX_ITER, FK_SINGULAR = 0, 1, 2
 FK_STATUS = {FK_CONVERGED: "converged", FK_MAX_ITER: "no convergence", FK_SINGULAR: "singular"}
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT_INLINE)
 def _rotate_quat(q, dx, dy, dz, tmp):
     """q <- exp(d theta / 2) (x) q, renormalised: a base-frame rotation increment (tmp: 8 floats)."""
     tmp[4] = dx
@@ -48,7 +49,7 @@ def _rotate_quat(q, dx, dy, dz, tmp):
 
 
 # ----------------------------------------------------------------------------- forward kinematics
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def _fk_residual(geom, lengths, X, R, res, G):
     """Scaled squared residuals r_i = (|B_i - a_i|^2 - l_i^2) / (2 l_i) and their Jacobian G (m, n).
 
@@ -94,7 +95,7 @@ def _fk_residual(geom, lengths, X, R, res, G):
     return cost
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def _cholesky_solve(A, b, n, x):
     """Solve the SPD system A x = b in place of a copy (A is overwritten by its factor); False if not SPD."""
     for j in range(n):
@@ -123,7 +124,7 @@ def _cholesky_solve(A, b, n, x):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def _apply_step(X, step, n, out, tmp):
     """out = X moved by the increment step (n,): translation added, rotation applied in the base frame."""
     for c in range(X.shape[0]):
@@ -134,7 +135,7 @@ def _apply_step(X, step, n, out, tmp):
         _rotate_quat(out[3:7], step[3], step[4], step[5], tmp)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT_INLINE)
 def _fk_views(work, m, n, p):
     """The scratch of :func:`fk_work` cut into its views: two m-vectors, two (m, n), two (n, n), two n-vectors,
     a pose, a rotation matrix and 8 floats."""
@@ -162,7 +163,7 @@ def _fk_views(work, m, n, p):
     return v0, v1, G0, G1, A0, A1, g, step, Xt, R, work[off : off + 8]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT_INLINE)
 def _normal_equations(G, r, sign, g, A, m, n):
     """g = sign G^T r and A = G^T G (n x n) for the first m rows of G."""
     for a in range(n):
@@ -177,7 +178,7 @@ def _normal_equations(G, r, sign, g, A, m, n):
             A[a, b] = s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def fk_solve(geom, lengths, X, tol, max_iter, work):
     """Levenberg-Marquardt forward kinematics, in place on the pose X (warm start = its value).
 
@@ -374,7 +375,7 @@ def forward_kinematics(geom, lengths, guess=None, tol: float = 1e-13, max_iter: 
     return FKResult(X, float(residual), int(iterations), status == FK_CONVERGED, FK_STATUS[status])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def differential_fk_step(geom, lengths_prev, lengths, X, work):
     """One step of differential forward kinematics, in place on X: X <- X (+) J^+(X) (l_k - l_(k-1)).
 
@@ -511,7 +512,7 @@ class Encoder:
         return 2.0 * np.pi * self.length_per_radian(drum_radius) / self.counts_per_rev
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def encoder_counts(q, counts_per_rev, offset, counts):
     """Integer counts floor(q cpr / 2 pi + offset) per drum (offset 0 for an absolute encoder)."""
     k = counts_per_rev / (2.0 * np.pi)
@@ -519,7 +520,7 @@ def encoder_counts(q, counts_per_rev, offset, counts):
         counts[i] = np.floor(q[i] * k + offset[i])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def lengths_from_counts(counts, counts_ref, lengths_ref, per_count, lengths):
     """L_i = L_ref,i + per_count (c_i - c_ref,i): the length the controller believes (m).
 
@@ -529,7 +530,7 @@ def lengths_from_counts(counts, counts_ref, lengths_ref, per_count, lengths):
         lengths[i] = lengths_ref[i] + per_count * (counts[i] - counts_ref[i] + 0.5)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def velocity_filter(X, X_prev, Xdot_prev, dt, beta, out, tmp):
     """Xdot_hat = (1 - beta) Xdot_hat_prev + beta (X - X_prev) / dt (first-order low-pass on the difference).
 
@@ -581,7 +582,7 @@ class Drive:
 DRIVE_SATURATED, DRIVE_RATE_LIMITED = 1, 2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT_INLINE)
 def drive_target(command, torque_limit):
     """The command the current loop tracks, limited to the drive's torque; flag 1 when limited."""
     if command > torque_limit:
@@ -591,7 +592,7 @@ def drive_target(command, torque_limit):
     return command, 0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**JIT_INLINE)
 def drive_torque_at(tau0, target, s, pole, rate_limit):
     """Drive torque s >= 0 seconds after a sub-step start where it was tau0, tracking ``target``.
 
