@@ -248,8 +248,10 @@ def test_fused_plant_rhs_equals_the_modular_kernels(name):
     m = robot.cables
     rng = np.random.default_rng(8)
     work = sp.SpatialWork(m)
-    J = np.empty((m, 6))
-    rates = np.empty((m, 2))
+    geomT = sp.pack_geometry_rows(geom)
+    rows = np.empty((8, m))
+    # the stack scratch (m <= STACK_CABLES) and the caller's scratch (more cables) must give the same bits
+    scratch = np.empty((sp.SCRATCH_ROWS, m))
     for _ in range(50):
         X = np.array(robot.home)
         X[:3] += rng.uniform(-0.2, 0.2, 3)
@@ -259,13 +261,42 @@ def test_fused_plant_rhs_equals_the_modular_kernels(name):
         wext = rng.normal(size=6) * 5
         a = np.empty(13)
         b = np.empty(13)
-        assert sp.plant_rhs(y, u, wext, geom, dyn, a, J, rates) > 0
+        assert sp.plant_rhs(y, u, wext, geomT, dyn, a, rows, scratch) > 0
         assert sp.plant_derivative_kernel(y, u, wext, geom, dyn, b, *work.arrays()) > 0
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+        J = -rows[:6].T
         np.testing.assert_allclose(J, work.J, rtol=0, atol=1e-15)
         # the fused kernel's closed-form L' and dJ/dt Xdot against the modular J Xdot and dJ/dt rows times Xdot
-        np.testing.assert_allclose(rates[:, 0], work.J @ y[7:13], rtol=1e-13, atol=1e-13)
-        np.testing.assert_allclose(rates[:, 1], work.Jdot @ y[7:13], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(rows[6], work.J @ y[7:13], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(rows[7], work.Jdot @ y[7:13], rtol=1e-12, atol=1e-12)
+        # eq. (13) from the rows = eq. (13) from the modular J and dJ/dt (cable_tensions)
+        t_rows, t_mod = np.empty(m), np.empty(m)
+        sp.cable_tensions_rows(np.ascontiguousarray(a[7:13]), u, rows, dyn, t_rows)
+        sp.cable_tensions(y[7:13], np.ascontiguousarray(a[7:13]), u, work.J, work.Jdot, dyn, t_mod)
+        np.testing.assert_allclose(t_rows, t_mod, rtol=1e-12, atol=1e-9)
+
+
+def test_plant_rhs_with_the_callers_scratch_gives_the_same_bits_as_with_the_stack_scratch():
+    """More than STACK_CABLES cables take the caller's (heap) scratch: same arithmetic, so the same bits as the stack
+    path (called here directly on an 8-cable robot), with and without Coulomb friction."""
+    for coulomb in (0.0, 0.05):
+        robot = load_robot("ipanema3").replace(motor_damping=0.01, motor_coulomb=coulomb)
+        geom, dyn = robot.packed()
+        m = robot.cables
+        geomT = sp.pack_geometry_rows(geom)
+        rng = np.random.default_rng(11)
+        for _ in range(20):
+            X = np.array(robot.home)
+            X[:3] += rng.uniform(-0.2, 0.2, 3)
+            X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.3)
+            y = state(X, rng.normal(size=6))
+            u, wext = -rng.uniform(1.0, 40.0, m), rng.normal(size=6)
+            a, b, ra, rb = np.empty(13), np.empty(13), np.empty((8, m)), np.empty((8, m))
+            da = sp.plant_rhs(y, u, wext, geomT, dyn, a, ra, np.full((sp.SCRATCH_ROWS, m), np.nan))
+            db = sp._plant_rhs_rows(y, u, wext, geomT, dyn, b, rb, np.full((sp.SCRATCH_ROWS, m), np.nan))
+            assert da == db
+            np.testing.assert_array_equal(a, b)
+            np.testing.assert_array_equal(ra, rb)
 
 
 @pytest.mark.parametrize("name", ["cogiro", "ipanema3"])

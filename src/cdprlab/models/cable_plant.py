@@ -53,10 +53,12 @@ from cdprlab.models.spatial import (
     equivalent_bias,
     equivalent_mass,
     quat_to_matrix,
+    quaternion_rate,
     rigid_body,
     solve_spd,
 )
 from cdprlab.models.spatial import plant_rhs as _ideal_rhs
+from cdprlab.models.spatial_model import rigid_plant_head as _rigid_head
 from cdprlab.models.spatial_model import state_check
 
 #: the cable models a ``[cables]`` table can name
@@ -221,12 +223,7 @@ def _platform_and_drums(y, u, w, plant, dy):
     dy[0] = y[7]
     dy[1] = y[8]
     dy[2] = y[9]
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    wx, wy, wz = y[10], y[11], y[12]
-    dy[3] = 0.5 * (-wx * qx - wy * qy - wz * qz)
-    dy[4] = 0.5 * (wx * qw + wy * qz - wz * qy)
-    dy[5] = 0.5 * (wy * qw + wz * qx - wx * qz)
-    dy[6] = 0.5 * (wz * qw + wx * qy - wy * qx)
+    quaternion_rate(y, dy)
     r = dyn[RADIUS]
     Im, D, Fc, vs = dyn[ACT_INERTIA], dyn[ACT_DAMPING], dyn[ACT_COULOMB], dyn[COULOMB_SCALE]
     locked = opts[O_LOCK] > 0.0
@@ -384,7 +381,7 @@ def cable_check(y, det, plant):
     return state_check(y, det, plant[15])
 
 
-# hefty plant tuple: the ideal spatial plant's (geom, dyn, J, rates, vel, accel, box) then
+# hefty plant tuple: the ideal spatial plant's (geom, dyn, rows, scratch, geomT, accel, box) then
 # 7 up (3), 8 w per cable (m), 9 total wrench (6), 10 R (3, 3)
 
 
@@ -410,13 +407,13 @@ def hefty_rhs(y, u, w, plant, dy):
         wt[3] += rb1 * f2 - rb2 * f1
         wt[4] += rb2 * f0 - rb0 * f2
         wt[5] += rb0 * f1 - rb1 * f0
-    return _ideal_rhs(y, u, wt, geom, dyn, dy, plant[2], plant[3])
+    return _ideal_rhs(y, u, wt, plant[4], dyn, dy, plant[2], plant[3])
 
 
 # rigid (ideal or hefty) plant through swivel pulleys: the hefty tuple (0-10) then 11 pulley table (m, 7),
 # 12 lengths (m), 13 units (m, 3), 14 arms (m, 3), 15 free lengths (m), 16 pulley scratch (m, PULLEY_AUX),
 # 17 Jdot (m, 6), 18 Mp (6, 6), 19 bias (6), 20 Meq (6, 6), 21 heq (6), 22 qbias (m), 23 rhs (6), 24 Lw (6, 6),
-# 25 flag (1): a platform point entered its roller
+# 25 flag (1): a platform point entered its roller, 26 J (m, 6)
 
 
 @njit(**JIT)
@@ -428,8 +425,9 @@ def rigid_pulley_rhs(y, u, w, plant, dy):
     (:func:`cdprlab.cables.pulley_geometry_kernel`, :func:`cdprlab.cables.pulley_rate_kernel`); stores J and
     the rates (L', dJ/dt X') for :func:`cdprlab.models.spatial_model.plant_tensions`.
     """
-    geom, dyn, J, rates, up, wl, wt, R = plant[0], plant[1], plant[2], plant[3], plant[7], plant[8], plant[9], plant[10]
+    geom, dyn, rows, up, wl, wt, R = plant[0], plant[1], plant[2], plant[7], plant[8], plant[9], plant[10]
     pul, L, units, arms, free, aux, Jdot = plant[11], plant[12], plant[13], plant[14], plant[15], plant[16], plant[17]
+    J = plant[26]
     Mp, bias, Meq, heq, qbias, rhs, Lw = plant[18], plant[19], plant[20], plant[21], plant[22], plant[23], plant[24]
     if cb.pulley_geometry_kernel(y[0:7], geom, pul, R, L, units, arms, J, free, aux) < 0.0:
         plant[25][0] = 1.0
@@ -465,17 +463,14 @@ def rigid_pulley_rhs(y, u, w, plant, dy):
         for a in range(6):
             Ld += J[i, a] * Xdot[a]
             Jdx += Jdot[i, a] * Xdot[a]
-        rates[i, 0] = Ld
-        rates[i, 1] = Jdx
+        for a in range(6):  # the rows cable_tensions_rows reads: g = -J^T, L', dJ/dt Xdot
+            rows[a, i] = -J[i, a]
+        rows[6, i] = Ld
+        rows[7, i] = Jdx
     dy[0] = y[7]
     dy[1] = y[8]
     dy[2] = y[9]
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    wx, wy, wz = y[10], y[11], y[12]
-    dy[3] = 0.5 * (-wx * qx - wy * qy - wz * qz)
-    dy[4] = 0.5 * (wx * qw + wy * qz - wz * qy)
-    dy[5] = 0.5 * (wy * qw + wz * qx - wx * qz)
-    dy[6] = 0.5 * (wz * qw + wx * qy - wy * qx)
+    quaternion_rate(y, dy)
     return pivot
 
 
@@ -600,10 +595,11 @@ def build_cable_plant(
         raise ConfigError(source, "cables.model", problem)
     if settings.model in ("hefty", "ideal") and pulleys is not None:
         wl = wl if settings.model == "hefty" else np.zeros(m)
-        data: tuple[Any, ...] = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
+        data: tuple[Any, ...] = _rigid_head(geom, dyn, box)
         data = data + (up, wl, np.empty(6), np.empty((3, 3)), pul, np.empty(m), np.empty((m, 3)), np.empty((m, 3)))
         data = data + (np.empty(m), np.empty((m, cb.PULLEY_AUX)), np.empty((m, 6)), np.empty((6, 6)), np.empty(6))
         data = data + (np.empty((6, 6)), np.empty(6), np.empty(m), np.empty(6), np.empty((6, 6)), np.zeros(1))
+        data = data + (np.empty((m, 6)),)
         steps = {
             "plant_rhs": f"{__name__}:rigid_pulley_rhs",
             "plant_tensions": "cdprlab.models.spatial_model:plant_tensions",
@@ -615,8 +611,7 @@ def build_cable_plant(
         info.update(state_size=13, initial_state=y_ideal, cables=m, pulleys=True)
         return Built(steps, data, info)
     if settings.model == "hefty":
-        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
-        data = data + (up, wl, np.empty(6), np.empty((3, 3)))
+        data = _rigid_head(geom, dyn, box) + (up, wl, np.empty(6), np.empty((3, 3)))
         steps = {
             "plant_rhs": f"{__name__}:hefty_rhs",
             "plant_tensions": "cdprlab.models.spatial_model:plant_tensions",

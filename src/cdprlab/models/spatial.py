@@ -22,10 +22,12 @@ Conventions (docs/conventions.md, section "Spatial robots"):
   and tau = (I_m q'' + D q' + F_c sgn(q') - u) / r (eq. 13).
 
 The plant state is y = (p, q, v, omega), 13 numbers (the drum angles follow from L). The
-compiled kernels take the packed geometry ``geom`` (m, 6) = (a_x, a_y, a_z, b_x, b_y, b_z),
+compiled kernels take the packed geometry ``geom`` (m, 6) = (a_x, a_y, a_z, b_x, b_y, b_z)
+(the loop's :func:`plant_rhs` takes it in rows, ``geomT`` (6, m), so its per-cable pass vectorises),
 the packed parameters ``dyn`` (layout below) and caller-provided output arrays; they allocate
-nothing. The drum kernels (:func:`equivalent_mass`, :func:`actuator_bias`, :func:`cable_tensions`)
-and :func:`solve_spd` are written for any number of degrees of freedom n = J.shape[1].
+nothing (on the heap: :func:`plant_rhs` keeps its per-cable scratch on the stack). The drum
+kernels (:func:`equivalent_mass`, :func:`actuator_bias`, :func:`cable_tensions`) and
+:func:`solve_spd` are written for any number of degrees of freedom n = J.shape[1].
 """
 
 from __future__ import annotations
@@ -34,7 +36,10 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.errors import RequireLiteralValue
+from numba.extending import intrinsic
 
 from cdprlab.jit import NO_RUNTIME
 
@@ -80,6 +85,17 @@ def quat_multiply(a, b, out):
     out[1] = aw * bx + ax * bw + ay * bz - az * by
     out[2] = aw * by - ax * bz + ay * bw + az * bx
     out[3] = aw * bz + ax * by - ay * bx + az * bw
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def quaternion_rate(y, dy):
+    """dy[3:7] = q' = 1/2 (0, omega) (x) q for the state y = (p, q, v, omega) (omega in the base frame)."""
+    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+    wx, wy, wz = y[10], y[11], y[12]
+    dy[3] = 0.5 * (-wx * qx - wy * qy - wz * qz)
+    dy[4] = 0.5 * (wx * qw + wy * qz - wz * qy)
+    dy[5] = 0.5 * (wy * qw + wz * qx - wx * qz)
+    dy[6] = 0.5 * (wz * qw + wx * qy - wy * qx)
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -429,19 +445,29 @@ def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def cable_tensions_rates(Xddot, u, J, rates, dyn, tension):
-    """Eq. (13) from the rates plant_rhs stores: rates[i] = (L'_i, (dJ/dt Xdot)_i); L'' = J Xddot + rates[:, 1]."""
+def cable_tensions_rows(Xddot, u, rows, dyn, tension):
+    """Eq. (13) from the cable rows :func:`plant_rhs` stores (``rows`` (8, m): g = -J^T in rows 0-5, L' in row 6,
+    dJ/dt Xdot in row 7): L'' = J Xddot + (dJ/dt Xdot), tension (m,) (N).
+
+    J_i Xddot is -(g_i . Xddot), bit for bit the sum of J_i,a Xddot_a (negation is exact); one pass over the cables
+    with no reduction, so it vectorises, and no tanh when F_c = 0 (:func:`drum_tension`'s arithmetic).
+    """
     r = dyn[RADIUS]
     Im = dyn[ACT_INERTIA]
     D = dyn[ACT_DAMPING]
     Fc = dyn[ACT_COULOMB]
     vs = dyn[COULOMB_SCALE]
-    n = J.shape[1]
-    for i in range(J.shape[0]):
-        JX = 0.0
-        for a in range(n):
-            JX += J[i, a] * Xddot[a]
-        tension[i] = drum_tension(rates[i, 0], JX + rates[i, 1], u[i], r, Im, D, Fc, vs)
+    a0, a1, a2, a3, a4, a5 = Xddot[0], Xddot[1], Xddot[2], Xddot[3], Xddot[4], Xddot[5]
+    if Fc != 0.0:
+        for i in range(tension.shape[0]):
+            JX = -(rows[0, i] * a0 + rows[1, i] * a1 + rows[2, i] * a2 + rows[3, i] * a3 + rows[4, i] * a4
+                   + rows[5, i] * a5)  # fmt: skip
+            tension[i] = drum_tension(rows[6, i], JX + rows[7, i], u[i], r, Im, D, Fc, vs)
+        return
+    for i in range(tension.shape[0]):
+        JX = -(rows[0, i] * a0 + rows[1, i] * a1 + rows[2, i] * a2 + rows[3, i] * a3 + rows[4, i] * a4
+               + rows[5, i] * a5)  # fmt: skip
+        tension[i] = (Im * (JX + rows[7, i]) / r + D * (rows[6, i] / r) - u[i]) / r  # drum_tension with F_c = 0
 
 
 # ----- plant -----
@@ -502,12 +528,7 @@ def plant_derivative_kernel(
     dy[0] = y[7]
     dy[1] = y[8]
     dy[2] = y[9]
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    wx, wy, wz = y[10], y[11], y[12]
-    dy[3] = 0.5 * (-wx * qx - wy * qy - wz * qz)
-    dy[4] = 0.5 * (wx * qw + wy * qz - wz * qy)
-    dy[5] = 0.5 * (wy * qw + wz * qx - wx * qz)
-    dy[6] = 0.5 * (wz * qw + wx * qy - wy * qx)
+    quaternion_rate(y, dy)
     return pivot
 
 
@@ -587,9 +608,101 @@ def solve_spd6(A, b, x):
     return min(detA, detS)
 
 
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _assemble_system(
+    r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, wext, r, k,
+    s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+    f0, f1, f2, f3, f4, f5,
+):  # fmt: skip
+    """The 27 scalars (A, B, C, e) of M_eq = [[A, B], [B^T, C]] and e = J^T u - h_eq from R (row-major), omega and
+    the cable sums: s_ab = sum_i g_a g_b and f_a = sum_i g_a (qbias_i - u_i), g = -J_i = [u_i; (R b_i) x u_i]
+    (:func:`_equivalent_system`, :func:`plant_rhs`); the rigid body's terms (:func:`rigid_body`) in closed form.
+    k = I_m / r.
+    """
+    # rigid body (rigid_body): r_c = R c, I_G,w = R I_G R^T, centripetal, gyroscopic and gravity terms
+    mass = dyn[MASS]
+    ccx, ccy, ccz = dyn[COM], dyn[COM + 1], dyn[COM + 2]
+    rx = r00 * ccx + r01 * ccy + r02 * ccz
+    ry = r10 * ccx + r11 * ccy + r12 * ccz
+    rz = r20 * ccx + r21 * ccy + r22 * ccz
+    g00, g01, g02 = dyn[INERTIA], dyn[INERTIA + 1], dyn[INERTIA + 2]
+    g10, g11, g12 = dyn[INERTIA + 3], dyn[INERTIA + 4], dyn[INERTIA + 5]
+    g20, g21, g22 = dyn[INERTIA + 6], dyn[INERTIA + 7], dyn[INERTIA + 8]
+    # T = I_G R^T, then I_G,w = R T
+    t00 = g00 * r00 + g01 * r01 + g02 * r02
+    t01 = g00 * r10 + g01 * r11 + g02 * r12
+    t02 = g00 * r20 + g01 * r21 + g02 * r22
+    t10 = g10 * r00 + g11 * r01 + g12 * r02
+    t11 = g10 * r10 + g11 * r11 + g12 * r12
+    t12 = g10 * r20 + g11 * r21 + g12 * r22
+    t20 = g20 * r00 + g21 * r01 + g22 * r02
+    t21 = g20 * r10 + g21 * r11 + g22 * r12
+    t22 = g20 * r20 + g21 * r21 + g22 * r22
+    i00 = r00 * t00 + r01 * t10 + r02 * t20
+    i01 = r00 * t01 + r01 * t11 + r02 * t21
+    i02 = r00 * t02 + r01 * t12 + r02 * t22
+    i11 = r10 * t01 + r11 * t11 + r12 * t21
+    i12 = r10 * t02 + r11 * t12 + r12 * t22
+    i22 = r20 * t02 + r21 * t12 + r22 * t22
+    iwx = i00 * wx + i01 * wy + i02 * wz
+    iwy = i01 * wx + i11 * wy + i12 * wz
+    iwz = i02 * wx + i12 * wy + i22 * wz
+    ax = wy * rz - wz * ry
+    ay = wz * rx - wx * rz
+    az = wx * ry - wy * rx
+    fx = (wy * az - wz * ay) - dyn[GRAVITY]
+    fy = (wz * ax - wx * az) - dyn[GRAVITY + 1]
+    fz = (wx * ay - wy * ax) - dyn[GRAVITY + 2]
+    b0 = mass * fx
+    b1 = mass * fy
+    b2 = mass * fz
+    b3 = (wy * iwz - wz * iwy) + mass * (ry * fz - rz * fy)
+    b4 = (wz * iwx - wx * iwz) + mass * (rz * fx - rx * fz)
+    b5 = (wx * iwy - wy * iwx) + mass * (rx * fy - ry * fx)
+    # rhs = J^T u - h_eq, h_eq = r (b - w_ext) + J^T qbias
+    e0 = f0 - r * (b0 - wext[0])
+    e1 = f1 - r * (b1 - wext[1])
+    e2 = f2 - r * (b2 - wext[2])
+    e3 = f3 - r * (b3 - wext[3])
+    e4 = f4 - r * (b4 - wext[4])
+    e5 = f5 - r * (b5 - wext[5])
+    # M_eq = r M_p + k J^T J, M_p = [[m I, -m [r_c]x], [m [r_c]x, I_G,w + m ([r_c]x)^T [r_c]x]]
+    rm = r * mass
+    rr = rx * rx + ry * ry + rz * rz
+    a00 = rm + k * s00
+    a01 = k * s01
+    a02 = k * s02
+    a11 = rm + k * s11
+    a12 = k * s12
+    a22 = rm + k * s22
+    # B = upper-right block, -r m [r_c]x + k sums
+    c00 = k * s03
+    c01 = rm * rz + k * s04
+    c02 = -rm * ry + k * s05
+    c10 = -rm * rz + k * s13
+    c11 = k * s14
+    c12 = rm * rx + k * s15
+    c20 = rm * ry + k * s23
+    c21 = -rm * rx + k * s24
+    c22 = k * s25
+    d00 = r * (i00 + mass * (rr - rx * rx)) + k * s33
+    d01 = r * (i01 - mass * rx * ry) + k * s34
+    d02 = r * (i02 - mass * rx * rz) + k * s35
+    d11 = r * (i11 + mass * (rr - ry * ry)) + k * s44
+    d12 = r * (i12 - mass * ry * rz) + k * s45
+    d22 = r * (i22 + mass * (rr - rz * rz)) + k * s55
+    return (
+        a00, a01, a02, a11, a12, a22,
+        c00, c01, c02, c10, c11, c12, c20, c21, c22,
+        d00, d01, d02, d11, d12, d22,
+        e0, e1, e2, e3, e4, e5,
+    )  # fmt: skip
+
+
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
 def _equivalent_system(X, V, u, wext, geom, dyn, J, rates, Jdot, rows):
-    """M_eq and J^T u - h_eq at pose X (7,), twist V (6,), in scalars (:func:`plant_rhs`, :func:`equivalent_model`).
+    """M_eq and J^T u - h_eq at pose X (7,), twist V (6,), in scalars (:func:`equivalent_model`; :func:`plant_rhs` is
+    the same arithmetic with the cables in structure-of-arrays form).
 
     One pass over the cables builds J (written to ``J``), the length rate L'_i = u_i . l'_i and
     (dJ/dt Xdot)_i in closed form (written to ``rates`` (m, 2)), and the sums J^T J, J^T u and
@@ -704,84 +817,10 @@ def _equivalent_system(X, V, u, wext, geom, dyn, J, rates, Jdot, rows):
         f3 -= cx * t
         f4 -= cy * t
         f5 -= cz * t
-    keep = J.shape[0] + rates.shape[0] + Jdot.shape[0] + u.shape[0] + geom.shape[0]  # noqa: F841 (see dynamics.plant_rhs)
-    # rigid body (rigid_body): r_c = R c, I_G,w = R I_G R^T, centripetal, gyroscopic and gravity terms
-    mass = dyn[MASS]
-    ccx, ccy, ccz = dyn[COM], dyn[COM + 1], dyn[COM + 2]
-    rx = r00 * ccx + r01 * ccy + r02 * ccz
-    ry = r10 * ccx + r11 * ccy + r12 * ccz
-    rz = r20 * ccx + r21 * ccy + r22 * ccz
-    g00, g01, g02 = dyn[INERTIA], dyn[INERTIA + 1], dyn[INERTIA + 2]
-    g10, g11, g12 = dyn[INERTIA + 3], dyn[INERTIA + 4], dyn[INERTIA + 5]
-    g20, g21, g22 = dyn[INERTIA + 6], dyn[INERTIA + 7], dyn[INERTIA + 8]
-    # T = I_G R^T, then I_G,w = R T
-    t00 = g00 * r00 + g01 * r01 + g02 * r02
-    t01 = g00 * r10 + g01 * r11 + g02 * r12
-    t02 = g00 * r20 + g01 * r21 + g02 * r22
-    t10 = g10 * r00 + g11 * r01 + g12 * r02
-    t11 = g10 * r10 + g11 * r11 + g12 * r12
-    t12 = g10 * r20 + g11 * r21 + g12 * r22
-    t20 = g20 * r00 + g21 * r01 + g22 * r02
-    t21 = g20 * r10 + g21 * r11 + g22 * r12
-    t22 = g20 * r20 + g21 * r21 + g22 * r22
-    i00 = r00 * t00 + r01 * t10 + r02 * t20
-    i01 = r00 * t01 + r01 * t11 + r02 * t21
-    i02 = r00 * t02 + r01 * t12 + r02 * t22
-    i11 = r10 * t01 + r11 * t11 + r12 * t21
-    i12 = r10 * t02 + r11 * t12 + r12 * t22
-    i22 = r20 * t02 + r21 * t12 + r22 * t22
-    iwx = i00 * wx + i01 * wy + i02 * wz
-    iwy = i01 * wx + i11 * wy + i12 * wz
-    iwz = i02 * wx + i12 * wy + i22 * wz
-    ax = wy * rz - wz * ry
-    ay = wz * rx - wx * rz
-    az = wx * ry - wy * rx
-    fx = (wy * az - wz * ay) - dyn[GRAVITY]
-    fy = (wz * ax - wx * az) - dyn[GRAVITY + 1]
-    fz = (wx * ay - wy * ax) - dyn[GRAVITY + 2]
-    b0 = mass * fx
-    b1 = mass * fy
-    b2 = mass * fz
-    b3 = (wy * iwz - wz * iwy) + mass * (ry * fz - rz * fy)
-    b4 = (wz * iwx - wx * iwz) + mass * (rz * fx - rx * fz)
-    b5 = (wx * iwy - wy * iwx) + mass * (rx * fy - ry * fx)
-    # rhs = J^T u - h_eq, h_eq = r (b - w_ext) + J^T qbias
-    e0 = f0 - r * (b0 - wext[0])
-    e1 = f1 - r * (b1 - wext[1])
-    e2 = f2 - r * (b2 - wext[2])
-    e3 = f3 - r * (b3 - wext[3])
-    e4 = f4 - r * (b4 - wext[4])
-    e5 = f5 - r * (b5 - wext[5])
-    # M_eq = r M_p + k J^T J, M_p = [[m I, -m [r_c]x], [m [r_c]x, I_G,w + m ([r_c]x)^T [r_c]x]]
-    rm = r * mass
-    rr = rx * rx + ry * ry + rz * rz
-    a00 = rm + k * s00
-    a01 = k * s01
-    a02 = k * s02
-    a11 = rm + k * s11
-    a12 = k * s12
-    a22 = rm + k * s22
-    # B = upper-right block, -r m [r_c]x + k sums
-    c00 = k * s03
-    c01 = rm * rz + k * s04
-    c02 = -rm * ry + k * s05
-    c10 = -rm * rz + k * s13
-    c11 = k * s14
-    c12 = rm * rx + k * s15
-    c20 = rm * ry + k * s23
-    c21 = -rm * rx + k * s24
-    c22 = k * s25
-    d00 = r * (i00 + mass * (rr - rx * rx)) + k * s33
-    d01 = r * (i01 - mass * rx * ry) + k * s34
-    d02 = r * (i02 - mass * rx * rz) + k * s35
-    d11 = r * (i11 + mass * (rr - ry * ry)) + k * s44
-    d12 = r * (i12 - mass * ry * rz) + k * s45
-    d22 = r * (i22 + mass * (rr - rz * rz)) + k * s55
-    return (
-        a00, a01, a02, a11, a12, a22,
-        c00, c01, c02, c10, c11, c12, c20, c21, c22,
-        d00, d01, d02, d11, d12, d22,
-        e0, e1, e2, e3, e4, e5,
+    return _assemble_system(
+        r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, wext, r, k,
+        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+        f0, f1, f2, f3, f4, f5,
     )  # fmt: skip
 
 
@@ -812,26 +851,155 @@ def equivalent_model(X, Xdot, geom, dyn, zero_u, zero_w, J, rates, Jdot, Meq, he
     heq[0], heq[1], heq[2], heq[3], heq[4], heq[5] = -e0, -e1, -e2, -e3, -e4, -e5
 
 
-@njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
-    """dy/dt (13,) of the plant state y = (p, q, v, omega): :func:`plant_derivative_kernel` fused for speed.
+#: cables whose per-cable scratch of :func:`plant_rhs` lives on the stack (more cables use the caller's scratch)
+STACK_CABLES = 64
+#: rows of the per-cable scratch of :func:`plant_rhs`: g = -J^T (6), L', dJ/dt Xdot, the drum bias
+SCRATCH_ROWS = 9
 
-    Same equations (module docstring), written in scalars (:func:`_equivalent_system`: J into ``J``,
-    the rates (L'_i, (dJ/dt Xdot)_i) into ``rates`` (m, 2) for :func:`cable_tensions_rates`; the
-    dJ/dt rows are not formed); M_eq X'' = J^T u - h_eq is solved by 3x3 blocks (cofactor inverse
-    of the translational block, then of its Schur complement: two divisions, no square roots).
-    Returns min(det of the block, det of the Schur complement) (<= 0: M_eq not positive definite,
-    dy not valid).
+
+@intrinsic
+def _stack_matrix(typingctx, rows, cols):
+    """A C-contiguous float64 array (rows, cols) (literal ints) in the calling function's stack frame.
+
+    LLVM knows such an array aliases no argument, so a loop that reads the arguments and writes it is
+    vectorised with no run-time overlap checks, whatever the trip count; the heap scratch of a component's tuple
+    may alias every other array, and for a few cables the checks cost more than the loop (LLVM then runs it
+    scalar). Valid only until the calling function returns (never return it or store it).
     """
+    for c in (rows, cols):
+        if not isinstance(c, types.IntegerLiteral):
+            raise RequireLiteralValue(c)
+    nr, nc = rows.literal_value, cols.literal_value
+    arrty = types.Array(types.float64, 2, "C")
+
+    def codegen(context, builder, signature, args):
+        from numba.np.arrayobj import make_array, populate_array
+
+        ptr = cgutils.alloca_once(builder, context.get_value_type(types.float64), size=nr * nc)
+        ary = make_array(arrty)(context, builder)
+        intp = context.get_value_type(types.intp)
+        shape = [intp(nr), intp(nc)]
+        strides = [intp(8 * nc), intp(8)]
+        populate_array(ary, data=ptr, shape=shape, strides=strides, itemsize=intp(8), meminfo=None)
+        return ary._getvalue()
+
+    return arrty(rows, cols), codegen
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
+    """:func:`plant_rhs` with its per-cable scratch W (>= (SCRATCH_ROWS, m)): the cables in structure-of-arrays
+    form, one pass with no reduction (vectorised when W is on the stack), then the sums in cable order."""
+    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+    s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+    r00 = 1.0 - s * (qy * qy + qz * qz)
+    r01 = s * (qx * qy - qw * qz)
+    r02 = s * (qx * qz + qw * qy)
+    r10 = s * (qx * qy + qw * qz)
+    r11 = 1.0 - s * (qx * qx + qz * qz)
+    r12 = s * (qy * qz - qw * qx)
+    r20 = s * (qx * qz - qw * qy)
+    r21 = s * (qy * qz + qw * qx)
+    r22 = 1.0 - s * (qx * qx + qy * qy)
+    px, py, pz = y[0], y[1], y[2]
+    vx, vy, vz = y[7], y[8], y[9]
+    wx, wy, wz = y[10], y[11], y[12]
+    r = dyn[RADIUS]
+    inv_r = 1.0 / r
+    k = dyn[ACT_INERTIA] * inv_r
+    D = dyn[ACT_DAMPING]
+    m = geomT.shape[1]
+    # per cable (the arithmetic of _equivalent_system, so the same bits): g = [u; (R b) x u], L' = u . l',
+    # dJ/dt Xdot = (|l'|^2 - L'^2) / L - u . (omega x (omega x R b)), and the drum bias without Coulomb
+    for i in range(m):
+        bx, by, bz = geomT[3, i], geomT[4, i], geomT[5, i]
+        rbx = r00 * bx + r01 * by + r02 * bz
+        rby = r10 * bx + r11 * by + r12 * bz
+        rbz = r20 * bx + r21 * by + r22 * bz
+        lx = geomT[0, i] - px - rbx
+        ly = geomT[1, i] - py - rby
+        lz = geomT[2, i] - pz - rbz
+        L = np.sqrt(lx * lx + ly * ly + lz * lz)
+        inv_L = 1.0 / L if L > 0.0 else 0.0
+        ux = lx * inv_L
+        uy = ly * inv_L
+        uz = lz * inv_L
+        drx = wy * rbz - wz * rby
+        dry = wz * rbx - wx * rbz
+        drz = wx * rby - wy * rbx
+        dlx = -(vx + drx)
+        dly = -(vy + dry)
+        dlz = -(vz + drz)
+        Ld = ux * dlx + uy * dly + uz * dlz
+        ox = wy * drz - wz * dry
+        oy = wz * drx - wx * drz
+        oz = wx * dry - wy * drx
+        Jdx = (dlx * dlx + dly * dly + dlz * dlz - Ld * Ld) * inv_L - (ux * ox + uy * oy + uz * oz)
+        W[0, i] = ux
+        W[1, i] = uy
+        W[2, i] = uz
+        W[3, i] = rby * uz - rbz * uy
+        W[4, i] = rbz * ux - rbx * uz
+        W[5, i] = rbx * uy - rby * ux
+        W[6, i] = Ld
+        W[7, i] = Jdx
+        W[8, i] = k * Jdx + D * (Ld * inv_r)
+    Fc = dyn[ACT_COULOMB]
+    if Fc != 0.0:  # a loop of its own: its tanh would keep the one above from vectorising
+        vs = dyn[COULOMB_SCALE]
+        for i in range(m):
+            W[8, i] += Fc * np.tanh((W[6, i] * inv_r) / vs)
+    for c in range(8):  # the rows plant_tensions reads (cable_tensions_rows)
+        for i in range(m):
+            rows[c, i] = W[c, i]
+    # sums over the cables of g g^T and g (u_i - qbias_i), in cable order (the bits of _equivalent_system)
+    s00 = s01 = s02 = s03 = s04 = s05 = 0.0
+    s11 = s12 = s13 = s14 = s15 = 0.0
+    s22 = s23 = s24 = s25 = 0.0
+    s33 = s34 = s35 = 0.0
+    s44 = s45 = 0.0
+    s55 = 0.0
+    f0 = f1 = f2 = f3 = f4 = f5 = 0.0
+    for i in range(m):
+        ux, uy, uz, cx, cy, cz = W[0, i], W[1, i], W[2, i], W[3, i], W[4, i], W[5, i]
+        t = u[i] - W[8, i]
+        s00 += ux * ux
+        s01 += ux * uy
+        s02 += ux * uz
+        s03 += ux * cx
+        s04 += ux * cy
+        s05 += ux * cz
+        s11 += uy * uy
+        s12 += uy * uz
+        s13 += uy * cx
+        s14 += uy * cy
+        s15 += uy * cz
+        s22 += uz * uz
+        s23 += uz * cx
+        s24 += uz * cy
+        s25 += uz * cz
+        s33 += cx * cx
+        s34 += cx * cy
+        s35 += cx * cz
+        s44 += cy * cy
+        s45 += cy * cz
+        s55 += cz * cz
+        f0 -= ux * t
+        f1 -= uy * t
+        f2 -= uz * t
+        f3 -= cx * t
+        f4 -= cy * t
+        f5 -= cz * t
     (
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
         d00, d01, d02, d11, d12, d22,
         e0, e1, e2, e3, e4, e5,
-    ) = _equivalent_system(y, y[7:13], u, wext, geom, dyn, J, rates, rates, False)  # fmt: skip
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    vx, vy, vz = y[7], y[8], y[9]
-    wx, wy, wz = y[10], y[11], y[12]
+    ) = _assemble_system(
+        r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, wext, r, k,
+        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+        f0, f1, f2, f3, f4, f5,
+    )  # fmt: skip
     detA, detS, x0, x1, x2, x3, x4, x5 = _block_solve(
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
@@ -841,10 +1009,7 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
     dy[0] = vx
     dy[1] = vy
     dy[2] = vz
-    dy[3] = 0.5 * (-wx * qx - wy * qy - wz * qz)
-    dy[4] = 0.5 * (wx * qw + wy * qz - wz * qy)
-    dy[5] = 0.5 * (wy * qw + wz * qx - wx * qz)
-    dy[6] = 0.5 * (wz * qw + wx * qy - wy * qx)
+    quaternion_rate(y, dy)
     dy[7] = x0
     dy[8] = x1
     dy[9] = x2
@@ -852,6 +1017,23 @@ def plant_rhs(y, u, wext, geom, dyn, dy, J, rates):
     dy[11] = x4
     dy[12] = x5
     return min(detA, detS)
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def plant_rhs(y, u, wext, geomT, dyn, dy, rows, scratch):
+    """dy/dt (13,) of the plant state y = (p, q, v, omega): :func:`plant_derivative_kernel` fused for speed.
+
+    Same equations (module docstring), in scalars, from the geometry in structure-of-arrays form ``geomT`` (6, m)
+    (:func:`pack_geometry_rows`). Fills ``rows`` (8, m) for :func:`cable_tensions_rows`: g = -J^T (rows 0-5), the
+    length rates L'_i (row 6) and (dJ/dt Xdot)_i (row 7); ``scratch`` (SCRATCH_ROWS, m) is used only for more than
+    STACK_CABLES cables (below that the scratch is on the stack, :func:`_stack_matrix`). M_eq X'' = J^T u - h_eq is
+    solved by 3x3 blocks (cofactor inverse of the translational block, then of its Schur complement: two
+    divisions, no square roots). Returns min(det of the block, det of the Schur complement) (<= 0: M_eq not
+    positive definite, dy not valid).
+    """
+    if geomT.shape[1] <= STACK_CABLES:
+        return _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, _stack_matrix(SCRATCH_ROWS, STACK_CABLES))
+    return _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, scratch)
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -863,24 +1045,24 @@ def normalize_quaternion(y):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def rk4_step(y, u, wext, h, geom, dyn, k1, k2, k3, k4, ytmp, J, rates):
+def rk4_step(y, u, wext, h, geomT, dyn, k1, k2, k3, k4, ytmp, rows, scratch):
     """One classical RK4 step of length h (s) of :func:`plant_rhs`, u and wext held; y is updated in place.
 
-    The quaternion is renormalised after the step. ``J`` (m, 6) and ``rates`` (m, 2) hold the last
-    stage's on return (:func:`plant_rhs`). Returns the smallest determinant check of the four stages (<= 0 signals a
+    The quaternion is renormalised after the step. ``rows`` (8, m) holds the last stage's on return
+    (:func:`plant_rhs`). Returns the smallest determinant check of the four stages (<= 0 signals a
     failed step).
     """
     n = y.shape[0]
-    p = plant_rhs(y, u, wext, geom, dyn, k1, J, rates)
+    p = plant_rhs(y, u, wext, geomT, dyn, k1, rows, scratch)
     for k in range(n):
         ytmp[k] = y[k] + 0.5 * h * k1[k]
-    p2 = plant_rhs(ytmp, u, wext, geom, dyn, k2, J, rates)
+    p2 = plant_rhs(ytmp, u, wext, geomT, dyn, k2, rows, scratch)
     for k in range(n):
         ytmp[k] = y[k] + 0.5 * h * k2[k]
-    p3 = plant_rhs(ytmp, u, wext, geom, dyn, k3, J, rates)
+    p3 = plant_rhs(ytmp, u, wext, geomT, dyn, k3, rows, scratch)
     for k in range(n):
         ytmp[k] = y[k] + h * k3[k]
-    p4 = plant_rhs(ytmp, u, wext, geom, dyn, k4, J, rates)
+    p4 = plant_rhs(ytmp, u, wext, geomT, dyn, k4, rows, scratch)
     for k in range(n):
         y[k] += h / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
     normalize_quaternion(y)
@@ -888,15 +1070,15 @@ def rk4_step(y, u, wext, h, geom, dyn, k1, k2, k3, k4, ytmp, J, rates):
 
 
 @njit(cache=True, error_model="numpy")
-def _open_loop(y0, U, W, dt, geom, dyn, Y, T):
+def _open_loop(y0, U, W, dt, geomT, dyn, Y, T):
     """Y[k] = state at t = k dt (steps + 1, 13); T[k] = tensions at the start of step k (steps, m).
 
     Returns the number of steps done (fewer than requested when M_eq stops being positive definite).
     """
-    m = geom.shape[0]
+    m = geomT.shape[1]
     steps = U.shape[0]
-    J = np.empty((m, NDOF))
-    rates = np.empty((m, 2))
+    rows = np.empty((8, m))
+    scratch = np.empty((SCRATCH_ROWS, m))
     d0 = np.empty(NSTATE)
     k1 = np.empty(NSTATE)
     k2 = np.empty(NSTATE)
@@ -910,9 +1092,9 @@ def _open_loop(y0, U, W, dt, geom, dyn, Y, T):
         u = U[s]
         w = W[s]
         # tensions of eq. (13) at the step start (the first RK4 stage's state)
-        plant_rhs(y, u, w, geom, dyn, d0, J, rates)
-        cable_tensions_rates(d0[7:13], u, J, rates, dyn, T[s])
-        pivot = rk4_step(y, u, w, dt, geom, dyn, k1, k2, k3, k4, ytmp, J, rates)
+        plant_rhs(y, u, w, geomT, dyn, d0, rows, scratch)
+        cable_tensions_rows(d0[7:13], u, rows, dyn, T[s])
+        pivot = rk4_step(y, u, w, dt, geomT, dyn, k1, k2, k3, k4, ytmp, rows, scratch)
         if not pivot > 0.0:
             return s
         Y[s + 1, :] = y
@@ -929,6 +1111,15 @@ def pack_geometry(anchors, attachments) -> np.ndarray:
     if a.ndim != 2 or a.shape[1] != 3 or b.shape != a.shape:
         raise ValueError(f"anchors and attachments must both have shape (m, 3), got {a.shape} and {b.shape}")
     return np.ascontiguousarray(np.hstack([a, b]))
+
+
+def pack_geometry_rows(geom) -> np.ndarray:
+    """The geometry (6, m) in structure-of-arrays form (rows a_x, a_y, a_z, b_x, b_y, b_z) that :func:`plant_rhs`
+    takes, from the packed (m, 6) array of :func:`pack_geometry`."""
+    g = np.asarray(geom, dtype=float)
+    if g.ndim != 2 or g.shape[1] != 6:
+        raise ValueError(f"geom must have shape (m, 6), got {g.shape}")
+    return np.ascontiguousarray(g.T)
 
 
 def pack_dynamics(
@@ -1127,7 +1318,7 @@ def simulate_open_loop(
         raise ValueError(f"y0 must have shape (13,) = (p, q, v, omega), got {y.shape}")
     Y = np.zeros((steps + 1, NSTATE))
     T = np.zeros((steps, m))
-    done = _open_loop(y, U, W, float(dt), geom, dyn, Y, T)
+    done = _open_loop(y, U, W, float(dt), pack_geometry_rows(geom), dyn, Y, T)
     return t[: done + 1], Y[: done + 1], T[:done]
 
 

@@ -39,14 +39,16 @@ from cdprlab.core.kernels import C_INFEASIBLE, INFEASIBLE, JIT, STOPPED_INFEASIB
 from cdprlab.models.spatial import (
     NDOF,
     NSTATE,
+    SCRATCH_ROWS,
     cable_geometry,
     cable_tensions,
-    cable_tensions_rates,
+    cable_tensions_rows,
     equivalent_bias,
     equivalent_mass,
     equivalent_model,
     gravity_wrench,
     normalize_quaternion,
+    pack_geometry_rows,
     quat_to_matrix,
     rigid_body,
     solve_spd,
@@ -60,16 +62,16 @@ from cdprlab.models.spatial import plant_rhs as _plant_rhs
 @njit(**JIT)
 def plant_rhs(y, u, w, plant, dy):
     """d/dt (p, q, v, omega) of the platform with its drums (fused kernel); returns min block det of M_eq."""
-    return _plant_rhs(y, u, w, plant[0], plant[1], dy, plant[2], plant[3])
+    return _plant_rhs(y, u, w, plant[4], plant[1], dy, plant[2], plant[3])
 
 
 @njit(**JIT)
 def plant_tensions(y, dy, u, plant, tau):
-    """Eq. (13) at state y with derivative dy, from the J and the rates (L', dJ/dt Xdot) of the last plant_rhs call."""
-    dyn, J, rates, accel = plant[1], plant[2], plant[3], plant[5]
+    """Eq. (13) at state y with derivative dy, from the cable rows (-J^T, L', dJ/dt Xdot) of the last plant_rhs call."""
+    dyn, rows, accel = plant[1], plant[2], plant[5]
     for a in range(6):
         accel[a] = dy[7 + a]
-    cable_tensions_rates(accel, u, J, rates, dyn, tau)
+    cable_tensions_rows(accel, u, rows, dyn, tau)
 
 
 @njit(**JIT)
@@ -302,6 +304,15 @@ class SpatialAllocator:
         return Built({"allocate": f"{__name__}:{step}"}, data, {"strategy": f"{step}, r = {m - n}"})
 
 
+def rigid_plant_head(geom: np.ndarray, dyn: np.ndarray, box: np.ndarray) -> tuple[Any, ...]:
+    """The rigid-cable plant tuple (read by plant_rhs, plant_tensions, plant_check): geom (m, 6), dyn, the cable
+    rows (8, m) of :func:`cdprlab.models.spatial.plant_rhs`, its scratch for many cables, geom in rows (6, m),
+    the acceleration (6) and the frame's box (6)."""
+    m = geom.shape[0]
+    rows, scratch = np.empty((8, m)), np.empty((SCRATCH_ROWS, m))
+    return (geom, dyn, rows, scratch, pack_geometry_rows(geom), np.empty(6), box)
+
+
 # ----- the model object -----
 
 
@@ -338,7 +349,7 @@ class SpatialModel:
         top = a[:, 2].max()
         floor = robot.frame_floor
         box = np.array([a[:, 0].min(), a[:, 0].max(), a[:, 1].min(), a[:, 1].max(), floor, top])
-        data = (geom, dyn, np.empty((m, 6)), np.empty((m, 2)), np.empty(6), np.empty(6), box)
+        data = rigid_plant_head(geom, dyn, box)
         steps = {
             "plant_rhs": f"{__name__}:plant_rhs",
             "plant_tensions": f"{__name__}:plant_tensions",
