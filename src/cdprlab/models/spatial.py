@@ -952,41 +952,45 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
     for c in range(8):  # the rows plant_tensions reads (cable_tensions_rows)
         for i in range(m):
             rows[c, i] = W[c, i]
-    # sums over the cables of g g^T and g (u_i - qbias_i), in cable order (the bits of _equivalent_system)
-    s00 = s01 = s02 = s03 = s04 = s05 = 0.0
-    s11 = s12 = s13 = s14 = s15 = 0.0
-    s22 = s23 = s24 = s25 = 0.0
-    s33 = s34 = s35 = 0.0
-    s44 = s45 = 0.0
-    s55 = 0.0
-    f0 = f1 = f2 = f3 = f4 = f5 = 0.0
+    # sums over the cables of g g^T and g (u_i - qbias_i), each in cable order (the bits of _equivalent_system),
+    # in four passes of at most 8 running sums: one pass with all 27 spills them to memory (16 registers)
+    s00 = s01 = s02 = s03 = s04 = s05 = f0 = 0.0
     for i in range(m):
-        ux, uy, uz, cx, cy, cz = W[0, i], W[1, i], W[2, i], W[3, i], W[4, i], W[5, i]
-        t = u[i] - W[8, i]
+        ux = W[0, i]
         s00 += ux * ux
-        s01 += ux * uy
-        s02 += ux * uz
-        s03 += ux * cx
-        s04 += ux * cy
-        s05 += ux * cz
+        s01 += ux * W[1, i]
+        s02 += ux * W[2, i]
+        s03 += ux * W[3, i]
+        s04 += ux * W[4, i]
+        s05 += ux * W[5, i]
+        f0 -= ux * (u[i] - W[8, i])
+    s11 = s12 = s13 = s14 = s15 = f1 = 0.0
+    for i in range(m):
+        uy = W[1, i]
         s11 += uy * uy
-        s12 += uy * uz
-        s13 += uy * cx
-        s14 += uy * cy
-        s15 += uy * cz
+        s12 += uy * W[2, i]
+        s13 += uy * W[3, i]
+        s14 += uy * W[4, i]
+        s15 += uy * W[5, i]
+        f1 -= uy * (u[i] - W[8, i])
+    s22 = s23 = s24 = s25 = f2 = s33 = s34 = s35 = 0.0
+    for i in range(m):
+        uz, cx, cy, cz = W[2, i], W[3, i], W[4, i], W[5, i]
         s22 += uz * uz
         s23 += uz * cx
         s24 += uz * cy
         s25 += uz * cz
+        f2 -= uz * (u[i] - W[8, i])
         s33 += cx * cx
         s34 += cx * cy
         s35 += cx * cz
+    s44 = s45 = s55 = f3 = f4 = f5 = 0.0
+    for i in range(m):
+        cx, cy, cz = W[3, i], W[4, i], W[5, i]
+        t = u[i] - W[8, i]
         s44 += cy * cy
         s45 += cy * cz
         s55 += cz * cz
-        f0 -= ux * t
-        f1 -= uy * t
-        f2 -= uz * t
         f3 -= cx * t
         f4 -= cy * t
         f5 -= cz * t
