@@ -616,7 +616,7 @@ def _assemble_system(
 ):  # fmt: skip
     """The 27 scalars (A, B, C, e) of M_eq = [[A, B], [B^T, C]] and e = J^T u - h_eq from R (row-major), omega and
     the cable sums: s_ab = sum_i g_a g_b and f_a = sum_i g_a (qbias_i - u_i), g = -J_i = [u_i; (R b_i) x u_i]
-    (:func:`_equivalent_system`, :func:`plant_rhs`); the rigid body's terms (:func:`rigid_body`) in closed form.
+    (:func:`plant_rhs`, :func:`equivalent_model`); the rigid body's terms (:func:`rigid_body`) in closed form.
     k = I_m / r.
     """
     # rigid body (rigid_body): r_c = R c, I_G,w = R I_G R^T, centripetal, gyroscopic and gravity terms
@@ -699,162 +699,12 @@ def _assemble_system(
     )  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _equivalent_system(X, V, u, wext, geom, dyn, J, rates, Jdot, rows):
-    """M_eq and J^T u - h_eq at pose X (7,), twist V (6,), in scalars (:func:`equivalent_model`; :func:`plant_rhs` is
-    the same arithmetic with the cables in structure-of-arrays form).
-
-    One pass over the cables builds J (written to ``J``), the length rate L'_i = u_i . l'_i and
-    (dJ/dt Xdot)_i in closed form (written to ``rates`` (m, 2)), and the sums J^T J, J^T u and
-    J^T qbias; the rigid body's terms follow in closed form. ``rows`` (a constant of the caller)
-    also writes the dJ/dt rows into ``Jdot`` (m, 6). Returns the 27 scalars (A, B, C, e) of
-    M_eq = [[A, B], [B^T, C]] (A, C symmetric, upper triangles) and e = J^T u - h_eq.
-    """
-    px, py, pz = X[0], X[1], X[2]
-    qw, qx, qy, qz = X[3], X[4], X[5], X[6]
-    vx, vy, vz = V[0], V[1], V[2]
-    wx, wy, wz = V[3], V[4], V[5]
-    s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-    r00 = 1.0 - s * (qy * qy + qz * qz)
-    r01 = s * (qx * qy - qw * qz)
-    r02 = s * (qx * qz + qw * qy)
-    r10 = s * (qx * qy + qw * qz)
-    r11 = 1.0 - s * (qx * qx + qz * qz)
-    r12 = s * (qy * qz - qw * qx)
-    r20 = s * (qx * qz - qw * qy)
-    r21 = s * (qy * qz + qw * qx)
-    r22 = 1.0 - s * (qx * qx + qy * qy)
-    r = dyn[RADIUS]
-    inv_r = 1.0 / r
-    k = dyn[ACT_INERTIA] * inv_r
-    D = dyn[ACT_DAMPING]
-    Fc = dyn[ACT_COULOMB]
-    vs = dyn[COULOMB_SCALE]
-    # sums over the cables of g g^T and g (u_i - qbias_i), with g = -J_i = [u_i; (R b_i) x u_i]
-    s00 = s01 = s02 = s03 = s04 = s05 = 0.0
-    s11 = s12 = s13 = s14 = s15 = 0.0
-    s22 = s23 = s24 = s25 = 0.0
-    s33 = s34 = s35 = 0.0
-    s44 = s45 = 0.0
-    s55 = 0.0
-    f0 = f1 = f2 = f3 = f4 = f5 = 0.0
-    for i in range(geom.shape[0]):
-        bx, by, bz = geom[i, 3], geom[i, 4], geom[i, 5]
-        rbx = r00 * bx + r01 * by + r02 * bz
-        rby = r10 * bx + r11 * by + r12 * bz
-        rbz = r20 * bx + r21 * by + r22 * bz
-        lx = geom[i, 0] - px - rbx
-        ly = geom[i, 1] - py - rby
-        lz = geom[i, 2] - pz - rbz
-        L = np.sqrt(lx * lx + ly * ly + lz * lz)
-        inv_L = 1.0 / L if L > 0.0 else 0.0
-        ux = lx * inv_L
-        uy = ly * inv_L
-        uz = lz * inv_L
-        cx = rby * uz - rbz * uy
-        cy = rbz * ux - rbx * uz
-        cz = rbx * uy - rby * ux
-        # l' = -(p' + omega x R b) and L' = u . l'; (dJ/dt Xdot)_i = L'' - J_i X'' =
-        # (|l'|^2 - L'^2) / L - u . (omega x (omega x R b)) (u' = (l' - u L') / L; J_i X'' holds p'', omega')
-        drx = wy * rbz - wz * rby
-        dry = wz * rbx - wx * rbz
-        drz = wx * rby - wy * rbx
-        dlx = -(vx + drx)
-        dly = -(vy + dry)
-        dlz = -(vz + drz)
-        Ld = ux * dlx + uy * dly + uz * dlz
-        ox = wy * drz - wz * dry
-        oy = wz * drx - wx * drz
-        oz = wx * dry - wy * drx
-        Jdx = (dlx * dlx + dly * dly + dlz * dlz - Ld * Ld) * inv_L - (ux * ox + uy * oy + uz * oz)
-        J[i, 0] = -ux
-        J[i, 1] = -uy
-        J[i, 2] = -uz
-        J[i, 3] = -cx
-        J[i, 4] = -cy
-        J[i, 5] = -cz
-        rates[i, 0] = Ld
-        rates[i, 1] = Jdx
-        if rows:  # the dJ/dt rows (jacobian_rate_kernel's formula), for the nominal model's head
-            dux = (dlx - ux * Ld) * inv_L
-            duy = (dly - uy * Ld) * inv_L
-            duz = (dlz - uz * Ld) * inv_L
-            Jdot[i, 0] = -dux
-            Jdot[i, 1] = -duy
-            Jdot[i, 2] = -duz
-            Jdot[i, 3] = -((dry * uz - drz * uy) + (rby * duz - rbz * duy))
-            Jdot[i, 4] = -((drz * ux - drx * uz) + (rbz * dux - rbx * duz))
-            Jdot[i, 5] = -((drx * uy - dry * ux) + (rbx * duy - rby * dux))
-        qdot = Ld * inv_r
-        qb = k * Jdx + D * qdot
-        if Fc != 0.0:
-            qb += Fc * np.tanh(qdot / vs)
-        s00 += ux * ux
-        s01 += ux * uy
-        s02 += ux * uz
-        s03 += ux * cx
-        s04 += ux * cy
-        s05 += ux * cz
-        s11 += uy * uy
-        s12 += uy * uz
-        s13 += uy * cx
-        s14 += uy * cy
-        s15 += uy * cz
-        s22 += uz * uz
-        s23 += uz * cx
-        s24 += uz * cy
-        s25 += uz * cz
-        s33 += cx * cx
-        s34 += cx * cy
-        s35 += cx * cz
-        s44 += cy * cy
-        s45 += cy * cz
-        s55 += cz * cz
-        t = u[i] - qb  # J^T u - J^T qbias = -g (u_i - qbias_i)
-        f0 -= ux * t
-        f1 -= uy * t
-        f2 -= uz * t
-        f3 -= cx * t
-        f4 -= cy * t
-        f5 -= cz * t
-    return _assemble_system(
-        r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, wext, r, k,
-        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
-        f0, f1, f2, f3, f4, f5,
-    )  # fmt: skip
-
-
-@njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def equivalent_model(X, Xdot, geom, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq):
-    """J, dJ/dt (m, 6), M_eq (6, 6) and h_eq (6,) (no external wrench) at pose X (7,), twist Xdot (6,), in one pass.
-
-    The same values as :func:`cable_geometry`, :func:`jacobian_rate_kernel`, :func:`rigid_body`,
-    :func:`equivalent_mass` and :func:`equivalent_bias` (up to rounding; a test compares them),
-    from the scalar code of :func:`plant_rhs` (:func:`_equivalent_system` with u = 0, w_ext = 0,
-    so its right-hand side is -h_eq). ``zero_u`` (m,), ``zero_w`` (6,) are zeros; ``rates`` (m, 2)
-    receives (L'_i, (dJ/dt Xdot)_i).
-    """
-    (
-        a00, a01, a02, a11, a12, a22,
-        c00, c01, c02, c10, c11, c12, c20, c21, c22,
-        d00, d01, d02, d11, d12, d22,
-        e0, e1, e2, e3, e4, e5,
-    ) = _equivalent_system(X, Xdot, zero_u, zero_w, geom, dyn, J, rates, Jdot, True)  # fmt: skip
-    Meq[0, 0], Meq[0, 1], Meq[0, 2], Meq[1, 1], Meq[1, 2], Meq[2, 2] = a00, a01, a02, a11, a12, a22
-    Meq[0, 3], Meq[0, 4], Meq[0, 5] = c00, c01, c02
-    Meq[1, 3], Meq[1, 4], Meq[1, 5] = c10, c11, c12
-    Meq[2, 3], Meq[2, 4], Meq[2, 5] = c20, c21, c22
-    Meq[3, 3], Meq[3, 4], Meq[3, 5], Meq[4, 4], Meq[4, 5], Meq[5, 5] = d00, d01, d02, d11, d12, d22
-    for a in range(6):
-        for b in range(a + 1, 6):
-            Meq[b, a] = Meq[a, b]
-    heq[0], heq[1], heq[2], heq[3], heq[4], heq[5] = -e0, -e1, -e2, -e3, -e4, -e5
-
-
 #: cables whose per-cable scratch of :func:`plant_rhs` lives on the stack (more cables use the caller's scratch)
 STACK_CABLES = 64
 #: rows of the per-cable scratch of :func:`plant_rhs`: g = -J^T (6), L', dJ/dt Xdot, the drum bias
 SCRATCH_ROWS = 9
+#: rows of the per-cable scratch of :func:`equivalent_model`: those of plant_rhs and the dJ/dt row (6)
+NOMINAL_ROWS = 15
 
 
 @intrinsic
@@ -887,10 +737,13 @@ def _stack_matrix(typingctx, rows, cols):
 
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
-    """:func:`plant_rhs` with its per-cable scratch W (>= (SCRATCH_ROWS, m)): the cables in structure-of-arrays
-    form, one pass with no reduction (vectorised when W is on the stack), then the sums in cable order."""
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+def _cable_rows(X, V, geomT, dyn, W, jdot):
+    """The per-cable pass of :func:`plant_rhs` and :func:`equivalent_model` at pose X (7,), twist V (6,), into the
+    rows of W: g = -J_i^T = [u_i; (R b_i) x u_i] (0-5), L'_i (6), (dJ/dt Xdot)_i (7), the drum bias
+    I_m r^-1 (dJ/dt Xdot)_i + D r^-1 L'_i + F_c sgn(q'_i) (8) and, when ``jdot`` (a constant of the caller), the
+    dJ/dt row (9-14). No reduction, so it vectorises when W is on the stack. Returns (R row-major, omega, r, I_m / r).
+    """
+    qw, qx, qy, qz = X[3], X[4], X[5], X[6]
     s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     r00 = 1.0 - s * (qy * qy + qz * qz)
     r01 = s * (qx * qy - qw * qz)
@@ -901,15 +754,15 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
     r20 = s * (qx * qz - qw * qy)
     r21 = s * (qy * qz + qw * qx)
     r22 = 1.0 - s * (qx * qx + qy * qy)
-    px, py, pz = y[0], y[1], y[2]
-    vx, vy, vz = y[7], y[8], y[9]
-    wx, wy, wz = y[10], y[11], y[12]
+    px, py, pz = X[0], X[1], X[2]
+    vx, vy, vz = V[0], V[1], V[2]
+    wx, wy, wz = V[3], V[4], V[5]
     r = dyn[RADIUS]
     inv_r = 1.0 / r
     k = dyn[ACT_INERTIA] * inv_r
     D = dyn[ACT_DAMPING]
     m = geomT.shape[1]
-    # per cable (the arithmetic of _equivalent_system, so the same bits): g = [u; (R b) x u], L' = u . l',
+    # per cable: g = [u; (R b) x u], L' = u . l',
     # dJ/dt Xdot = (|l'|^2 - L'^2) / L - u . (omega x (omega x R b)), and the drum bias without Coulomb
     for i in range(m):
         bx, by, bz = geomT[3, i], geomT[4, i], geomT[5, i]
@@ -944,15 +797,29 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
         W[6, i] = Ld
         W[7, i] = Jdx
         W[8, i] = k * Jdx + D * (Ld * inv_r)
+        if jdot:  # the dJ/dt rows (jacobian_rate_kernel's formula), for the nominal model's head
+            dux = (dlx - ux * Ld) * inv_L
+            duy = (dly - uy * Ld) * inv_L
+            duz = (dlz - uz * Ld) * inv_L
+            W[9, i] = -dux
+            W[10, i] = -duy
+            W[11, i] = -duz
+            W[12, i] = -((dry * uz - drz * uy) + (rby * duz - rbz * duy))
+            W[13, i] = -((drz * ux - drx * uz) + (rbz * dux - rbx * duz))
+            W[14, i] = -((drx * uy - dry * ux) + (rbx * duy - rby * dux))
     Fc = dyn[ACT_COULOMB]
     if Fc != 0.0:  # a loop of its own: its tanh would keep the one above from vectorising
         vs = dyn[COULOMB_SCALE]
         for i in range(m):
             W[8, i] += Fc * np.tanh((W[6, i] * inv_r) / vs)
-    for c in range(8):  # the rows plant_tensions reads (cable_tensions_rows)
-        for i in range(m):
-            rows[c, i] = W[c, i]
-    # sums over the cables of g g^T and g (u_i - qbias_i), each in cable order (the bits of _equivalent_system),
+    return r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _cable_sums(W, u, m):
+    """The sums over the m cables of g g^T (upper triangle, 21) and -g (u_i - qbias_i) (6) from the rows of
+    :func:`_cable_rows`, each in cable order."""
+    # sums over the cables of g g^T and g (u_i - qbias_i), each in cable order (the bits of a single pass),
     # in four passes of at most 8 running sums: one pass with all 27 spills them to memory (16 registers)
     s00 = s01 = s02 = s03 = s04 = s05 = f0 = 0.0
     for i in range(m):
@@ -994,6 +861,25 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
         f3 -= cx * t
         f4 -= cy * t
         f5 -= cz * t
+    return (
+        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+        f0, f1, f2, f3, f4, f5,
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
+    """:func:`plant_rhs` with its per-cable scratch W (>= (SCRATCH_ROWS, m)): the cables in structure-of-arrays
+    form, one pass with no reduction (vectorised when W is on the stack), then the sums in cable order."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k = _cable_rows(y, y[7:13], geomT, dyn, W, False)
+    m = geomT.shape[1]
+    for c in range(8):  # the rows plant_tensions reads (cable_tensions_rows)
+        for i in range(m):
+            rows[c, i] = W[c, i]
+    (
+        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+        f0, f1, f2, f3, f4, f5,
+    ) = _cable_sums(W, u, m)  # fmt: skip
     (
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
@@ -1010,9 +896,9 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
         d00, d01, d02, d11, d12, d22,
         e0, e1, e2, e3, e4, e5,
     )  # fmt: skip
-    dy[0] = vx
-    dy[1] = vy
-    dy[2] = vz
+    dy[0] = y[7]
+    dy[1] = y[8]
+    dy[2] = y[9]
     quaternion_rate(y, dy)
     dy[7] = x0
     dy[8] = x1
@@ -1021,6 +907,60 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
     dy[11] = x4
     dy[12] = x5
     return min(detA, detS)
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _equivalent_model_rows(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq, W):
+    """:func:`equivalent_model` with its per-cable scratch W (>= (NOMINAL_ROWS, m))."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k = _cable_rows(X, Xdot, geomT, dyn, W, True)
+    m = geomT.shape[1]
+    for i in range(m):
+        for a in range(6):
+            J[i, a] = -W[a, i]
+            Jdot[i, a] = W[9 + a, i]
+        rates[i, 0] = W[6, i]
+        rates[i, 1] = W[7, i]
+    (
+        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+        f0, f1, f2, f3, f4, f5,
+    ) = _cable_sums(W, zero_u, m)  # fmt: skip
+    (
+        a00, a01, a02, a11, a12, a22,
+        c00, c01, c02, c10, c11, c12, c20, c21, c22,
+        d00, d01, d02, d11, d12, d22,
+        e0, e1, e2, e3, e4, e5,
+    ) = _assemble_system(
+        r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, zero_w, r, k,
+        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+        f0, f1, f2, f3, f4, f5,
+    )  # fmt: skip
+    Meq[0, 0], Meq[0, 1], Meq[0, 2], Meq[1, 1], Meq[1, 2], Meq[2, 2] = a00, a01, a02, a11, a12, a22
+    Meq[0, 3], Meq[0, 4], Meq[0, 5] = c00, c01, c02
+    Meq[1, 3], Meq[1, 4], Meq[1, 5] = c10, c11, c12
+    Meq[2, 3], Meq[2, 4], Meq[2, 5] = c20, c21, c22
+    Meq[3, 3], Meq[3, 4], Meq[3, 5], Meq[4, 4], Meq[4, 5], Meq[5, 5] = d00, d01, d02, d11, d12, d22
+    for a in range(6):
+        for b in range(a + 1, 6):
+            Meq[b, a] = Meq[a, b]
+    heq[0], heq[1], heq[2], heq[3], heq[4], heq[5] = -e0, -e1, -e2, -e3, -e4, -e5
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def equivalent_model(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq, scratch):
+    """J, dJ/dt (m, 6), M_eq (6, 6) and h_eq (6,) (no external wrench) at pose X (7,), twist Xdot (6,), in one pass.
+
+    The same values as :func:`cable_geometry`, :func:`jacobian_rate_kernel`, :func:`rigid_body`,
+    :func:`equivalent_mass` and :func:`equivalent_bias` (up to rounding; a test compares them), from the passes of
+    :func:`plant_rhs` (:func:`_cable_rows`, :func:`_cable_sums`, :func:`_assemble_system` with u = 0, w_ext = 0, so
+    its right-hand side is -h_eq), the geometry in rows ``geomT`` (6, m). ``zero_u`` (m,), ``zero_w`` (6,) are
+    zeros; ``rates`` (m, 2) receives (L'_i, (dJ/dt Xdot)_i); ``scratch`` (NOMINAL_ROWS, m) is used only for more
+    than STACK_CABLES cables.
+    """
+    if geomT.shape[1] <= STACK_CABLES:
+        W = _stack_matrix(NOMINAL_ROWS, STACK_CABLES)
+        _equivalent_model_rows(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq, W)
+    else:
+        _equivalent_model_rows(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq, scratch)
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)

@@ -38,6 +38,7 @@ from cdprlab.core.component import M_DYN, M_HEQ, M_J, M_JDOT, M_MEQ, Built
 from cdprlab.core.kernels import C_INFEASIBLE, INFEASIBLE, JIT, STOPPED_INFEASIBLE, event
 from cdprlab.models.spatial import (
     NDOF,
+    NOMINAL_ROWS,
     NSTATE,
     SCRATCH_ROWS,
     cable_geometry,
@@ -147,7 +148,7 @@ def nominal_full(X, Xdot, model):
     """J(X), dJ/dt, M_eq and h_eq of the nominal robot at the measured state (no external wrench), in one fused
     pass (cdprlab.models.spatial.equivalent_model)."""
     Meq, heq, J, Jdot, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_JDOT], model[M_DYN]
-    equivalent_model(X, Xdot, model[7], dyn, model[19], model[15], J, model[18], Jdot, Meq, heq)
+    equivalent_model(X, Xdot, model[20], dyn, model[19], model[15], J, model[18], Jdot, Meq, heq, model[21])
 
 
 @njit(**JIT)
@@ -383,6 +384,7 @@ class SpatialModel:
         data: tuple[Any, ...] = (Meq, heq, J, Jdot, gravity, info, dyn)
         data = data + (geom, R, lengths, units, arms, Mp, bias, np.empty(m), np.zeros(6), np.empty(3), np.empty(4))
         data = data + (np.empty((m, 2)), np.zeros(m))  # equivalent_model's rates and zero drum torques
+        data = data + (pack_geometry_rows(geom), np.empty((NOMINAL_ROWS, m)))  # its geometry in rows, scratch
         step = "nominal_constant" if constant else "nominal_full"
         return Built({"nominal": f"{__name__}:{step}"}, data, {"constant": constant})
 
