@@ -333,22 +333,10 @@ def _remember(N, tau_p, lo, hi, y0, y1, warm):
         warm[0] = 0.0
 
 
-@njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
-    """The KKT point of the two active bounds in ``warm`` = [2, k0, k1, .] found in tension space, without the QR
-    (r = 2 only). Returns True, with tau and tau_p filled, when it is the optimum.
-
-    With the active tensions fixed at their bounds b, the 6 free ones solve the square system
-    AT_f tau_f = w - AT_a b. One Gaussian elimination (partial pivoting) of [AT_f | w | AT_a] gives
-    x = AT_f^-1 w and M = AT_f^-1 AT_a (n, 2), so tau_f = x - M b. Z = [I; -M] (active rows first) spans
-    the null space of AT, so stationarity of 1/2 |tau|^2 projected on it gives the multipliers
-    mu_k = s_k (Z^T tau)_k (s_k = +1 for a lower bound, -1 for an upper one). Accepted only when both
-    are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
-    problem, so its unique optimum (:func:`_warm_point`'s test, in other coordinates). The least-norm
-    solution is tau_p = tau - Z (Z^T Z)^-1 Z^T tau (tau - tau_p is tau's null-space part).
-    F (n, n + 3) is scratch.
-    """
-    n, m = AT.shape
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, n):
+    """:func:`_warm_vertex` for n = AT.shape[0]; a literal n (6) lets LLVM unroll the elimination's loops."""
+    m = AT.shape[1]
     k0 = int(warm[1])
     k1 = int(warm[2])
     i0 = k0 // 2
@@ -436,6 +424,26 @@ def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
             tau_p[i] = t + F[j, n + 1] * c0 + F[j, n + 2] * c1
             j += 1
     return True
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
+    """The KKT point of the two active bounds in ``warm`` = [2, k0, k1, .] found in tension space, without the QR
+    (r = 2 only). Returns True, with tau and tau_p filled, when it is the optimum.
+
+    With the active tensions fixed at their bounds b, the 6 free ones solve the square system
+    AT_f tau_f = w - AT_a b. One Gaussian elimination (partial pivoting) of [AT_f | w | AT_a] gives
+    x = AT_f^-1 w and M = AT_f^-1 AT_a (n, 2), so tau_f = x - M b. Z = [I; -M] (active rows first) spans
+    the null space of AT, so stationarity of 1/2 |tau|^2 projected on it gives the multipliers
+    mu_k = s_k (Z^T tau)_k (s_k = +1 for a lower bound, -1 for an upper one). Accepted only when both
+    are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
+    problem, so its unique optimum (:func:`_warm_point`'s test, in other coordinates). The least-norm
+    solution is tau_p = tau - Z (Z^T Z)^-1 Z^T tau (tau - tau_p is tau's null-space part).
+    F (n, n + 3) is scratch.
+    """
+    if AT.shape[0] == 6:  # the spatial robot: the same arithmetic with constant trip counts
+        return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, 6)
+    return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, AT.shape[0])
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)

@@ -708,7 +708,7 @@ NOMINAL_ROWS = 15
 
 
 @intrinsic
-def _stack_matrix(typingctx, rows, cols):
+def stack_matrix(typingctx, rows, cols):
     """A C-contiguous float64 array (rows, cols) (literal ints) in the calling function's stack frame.
 
     LLVM knows such an array aliases no argument, so a loop that reads the arguments and writes it is
@@ -957,7 +957,7 @@ def equivalent_model(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, h
     than STACK_CABLES cables.
     """
     if geomT.shape[1] <= STACK_CABLES:
-        W = _stack_matrix(NOMINAL_ROWS, STACK_CABLES)
+        W = stack_matrix(NOMINAL_ROWS, STACK_CABLES)
         _equivalent_model_rows(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq, W)
     else:
         _equivalent_model_rows(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq, scratch)
@@ -970,13 +970,13 @@ def plant_rhs(y, u, wext, geomT, dyn, dy, rows, scratch):
     Same equations (module docstring), in scalars, from the geometry in structure-of-arrays form ``geomT`` (6, m)
     (:func:`pack_geometry_rows`). Fills ``rows`` (8, m) for :func:`cable_tensions_rows`: g = -J^T (rows 0-5), the
     length rates L'_i (row 6) and (dJ/dt Xdot)_i (row 7); ``scratch`` (SCRATCH_ROWS, m) is used only for more than
-    STACK_CABLES cables (below that the scratch is on the stack, :func:`_stack_matrix`). M_eq X'' = J^T u - h_eq is
+    STACK_CABLES cables (below that the scratch is on the stack, :func:`stack_matrix`). M_eq X'' = J^T u - h_eq is
     solved by 3x3 blocks (cofactor inverse of the translational block, then of its Schur complement: two
     divisions, no square roots). Returns min(det of the block, det of the Schur complement) (<= 0: M_eq not
     positive definite, dy not valid).
     """
     if geomT.shape[1] <= STACK_CABLES:
-        return _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, _stack_matrix(SCRATCH_ROWS, STACK_CABLES))
+        return _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, stack_matrix(SCRATCH_ROWS, STACK_CABLES))
     return _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, scratch)
 
 
