@@ -120,3 +120,66 @@ def test_exponentials_cached_on_disk_equal_a_fresh_build(tmp_path, monkeypatch):
     monkeypatch.setenv("CDPRLAB_CACHE_DIR", str(tmp_path / "file-not-dir"))
     (tmp_path / "file-not-dir").write_text("")
     np.testing.assert_array_equal(load(0.37, 1000, 1e-8).weights, fresh.weights)
+
+
+# ---------------------------------------------------------------- the multi-channel passes (channels grouped)
+
+
+def _numpy_fast_l1(x: np.ndarray, alpha: float, dt: float) -> np.ndarray:
+    """The fast-L1 recursion in plain NumPy, one channel at a time, each history summed in the documented four
+    lanes (node k to lane k % 4, the tail to lane 0, each lane in order via cumsum; then (l0 + l1) + (l2 + l3))."""
+    from cdprlab.fractional.fast_l1 import fast_l1_coefficients
+
+    c_loc, c_prev, d, a, b = fast_l1_coefficients(alpha, dt, DEFAULT_HORIZON, 1e-10)
+    p = d.size
+    m = p // 4
+    out = np.zeros_like(x)
+    for ch in range(x.shape[1]):
+        y = x[:, ch] - x[0, ch]
+        v = np.zeros(p)
+        for n in range(1, x.shape[0]):
+            y2 = y[n - 2] if n >= 2 else 0.0
+            v = d * v + a * y2 + b * y[n - 1]
+            lanes = [np.concatenate([v[0 : 4 * m : 4], v[4 * m :]])] + [v[j : 4 * m : 4] for j in (1, 2, 3)]
+            s = [float(np.cumsum(seq)[-1]) if seq.size else 0.0 for seq in lanes]
+            h = (s[0] + s[1]) + (s[2] + s[3])
+            out[n, ch] = c_loc * (x[n, ch] - x[n - 1, ch]) + c_prev * y[n - 1] - h
+    return out
+
+
+@pytest.mark.parametrize("channels", [1, 3, 6])
+def test_fast_l1_step_is_the_numpy_recursion_bit_for_bit(channels):
+    rng = np.random.default_rng(7)
+    x = np.cumsum(rng.normal(size=(120, channels)), axis=0) * 1e-2
+    for alpha in (0.8, 0.2):
+        got = caputo(x, alpha, 1e-3)
+        want = _numpy_fast_l1(x, alpha, 1e-3)
+        assert np.array_equal(got, want), np.max(np.abs(got - want))
+
+
+@pytest.mark.parametrize("channels", list(range(1, 14)))
+def test_each_channel_is_its_own_operator_for_any_channel_count(channels):
+    """The channels are updated in groups (six, three, two, one per pass): every channel must give bit for bit
+    what an operator on that channel alone gives, for any count (a grouping bug mixes channels or lanes)."""
+    rng = np.random.default_rng(channels)
+    x = np.cumsum(rng.normal(size=(400, channels)), axis=0) * 1e-3
+    for alpha in (0.8, 0.2, 1.0):
+        together = caputo(x, alpha, 1e-3)
+        for ch in range(channels):
+            assert np.array_equal(together[:, ch], caputo(x[:, ch], alpha, 1e-3)), (alpha, ch)
+
+
+@pytest.mark.parametrize("channels", [2, 3, 6, 7])
+def test_fast_l1_in_place_equals_separate_output(channels):
+    """caputo_step(code, params, state, x, x) (the sample overwritten by its derivative) is allowed for fast-l1."""
+    from cdprlab.fractional import Caputo, caputo_step
+
+    rng = np.random.default_rng(3)
+    xs = np.cumsum(rng.normal(size=(200, channels)), axis=0)
+    a, b = Caputo(0.8, 1e-3, channels=channels), Caputo(0.8, 1e-3, channels=channels)
+    out = np.zeros(channels)
+    for row in xs:
+        caputo_step(a.code, a.params, a.state, row.copy(), out)
+        buf = row.copy()
+        caputo_step(b.code, b.params, b.state, buf, buf)
+        assert np.array_equal(out, buf)
