@@ -214,41 +214,52 @@ def fast_l1_step(params, state, x, out, nch, n):
         out[4] = r4
         out[5] = r5
         c = 6
-    while c < nch:
-        g = min(3, nch - c)  # channels in this pass
+    while c + 3 <= nch:
         y10 = state[xp + c] - state[x0 + c]
+        y11 = state[xp + c + 1] - state[x0 + c + 1]
+        y12 = state[xp + c + 2] - state[x0 + c + 2]
         y20 = state[xpp + c] - state[x0 + c]
+        y21 = state[xpp + c + 1] - state[x0 + c + 1]
+        y22 = state[xpp + c + 2] - state[x0 + c + 2]
         o = vs + c * p
-        if g == 3:
-            y11 = state[xp + c + 1] - state[x0 + c + 1]
-            y12 = state[xp + c + 2] - state[x0 + c + 2]
-            y21 = state[xpp + c + 1] - state[x0 + c + 1]
-            y22 = state[xpp + c + 2] - state[x0 + c + 2]
-            h0, h1, h2 = history3(
-                decay, a, b, view(state, o, p), view(state, o + p, p), view(state, o + 2 * p, p),
-                y20, y10, y21, y11, y22, y12,
-            )  # fmt: skip
-            r1 = _result(state, x, c + 1, h1, c_loc, c_prev, x0, xp)
-            r2 = _result(state, x, c + 2, h2, c_loc, c_prev, x0, xp)
-        elif g == 2:
-            y11 = state[xp + c + 1] - state[x0 + c + 1]
-            y21 = state[xpp + c + 1] - state[x0 + c + 1]
-            h0, h1 = history2(decay, a, b, view(state, o, p), view(state, o + p, p), y20, y10, y21, y11)
-            r1 = _result(state, x, c + 1, h1, c_loc, c_prev, x0, xp)
-            r2 = 0.0
-        else:
-            h0 = history(decay, a, b, view(state, o, p), y20, y10) if p > 0 else 0.0
-            r1 = r2 = 0.0
-        r0 = _result(state, x, c, h0, c_loc, c_prev, x0, xp)
-        for j in range(c, c + g):
+        h0, h1, h2 = history3(
+            decay, a, b, view(state, o, p), view(state, o + p, p), view(state, o + 2 * p, p),
+            y20, y10, y21, y11, y22, y12,
+        )  # fmt: skip
+        r0 = c_loc * (x[c] - state[xp + c]) + c_prev * y10 - h0
+        r1 = c_loc * (x[c + 1] - state[xp + c + 1]) + c_prev * y11 - h1
+        r2 = c_loc * (x[c + 2] - state[xp + c + 2]) + c_prev * y12 - h2
+        for j in range(c, c + 3):
             state[xpp + j] = state[xp + j]
             state[xp + j] = x[j]
         out[c] = r0
-        if g > 1:
-            out[c + 1] = r1
-        if g > 2:
-            out[c + 2] = r2
-        c += g
+        out[c + 1] = r1
+        out[c + 2] = r2
+        c += 3
+    if c + 2 == nch:
+        y10 = state[xp + c] - state[x0 + c]
+        y11 = state[xp + c + 1] - state[x0 + c + 1]
+        y20 = state[xpp + c] - state[x0 + c]
+        y21 = state[xpp + c + 1] - state[x0 + c + 1]
+        o = vs + c * p
+        h0, h1 = history2(decay, a, b, view(state, o, p), view(state, o + p, p), y20, y10, y21, y11)
+        r0 = c_loc * (x[c] - state[xp + c]) + c_prev * y10 - h0
+        r1 = c_loc * (x[c + 1] - state[xp + c + 1]) + c_prev * y11 - h1
+        for j in range(c, c + 2):
+            state[xpp + j] = state[xp + j]
+            state[xp + j] = x[j]
+        out[c] = r0
+        out[c + 1] = r1
+    elif c + 1 == nch:
+        y1 = state[xp + c] - state[x0 + c]
+        y2 = state[xpp + c] - state[x0 + c]
+        h = 0.0
+        if p > 0:
+            h = history(decay, a, b, view(state, vs + c * p, p), y2, y1)
+        r = c_loc * (x[c] - state[xp + c]) + c_prev * y1 - h
+        state[xpp + c] = state[xp + c]
+        state[xp + c] = x[c]
+        out[c] = r
 
 
 def _phi2(z: np.ndarray) -> np.ndarray:
