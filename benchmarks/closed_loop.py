@@ -134,7 +134,7 @@ def control_step_costs(quick: bool) -> list[Row]:
 
 def workspace_check_cost(quick: bool) -> list[Row]:
     """The wrench-feasibility check simulate() runs before the loop (on by default)."""
-    from cdprlab.workspace import check_path
+    from cdprlab.path_check import check_path
 
     exp = load_experiment("paper-case2")
     check_path(exp)

@@ -2,6 +2,8 @@
 
 from typing import TYPE_CHECKING
 
+from cdprlab.version import __version__
+
 if TYPE_CHECKING:
     from cdprlab.batch import simulate_many
     from cdprlab.errors import (
@@ -43,8 +45,6 @@ def __getattr__(name: str):
 
     return getattr(importlib.import_module(_WHERE[name]), name)
 
-
-__version__ = "0.1.0"
 
 __all__ = [
     "CdprlabError",

@@ -250,7 +250,7 @@ class Experiment:
     drives: Drives = Drives()
     name: str = "experiment"
     source: str = ""
-    #: the true plant's cables (cdprlab.models.cable_plant): the robot file's [cables] under the
+    #: the true plant's cables (cdprlab.cable_plant): the robot file's [cables] under the
     #: experiment's; the controller's nominal model keeps ideal cables
     cables: Any = None
 
@@ -281,7 +281,7 @@ class Experiment:
     def with_overrides(self, overrides: dict[str, Any]) -> Experiment:
         touched = {key.split(".")[0] for key in overrides or {}}
         if "cables" in touched and not touched & {"robot", "uncertainty"}:  # the true plant's cables alone
-            from cdprlab.models.cable_plant import merge_tables, settings_from_mapping
+            from cdprlab.cable_plant import merge_tables, settings_from_mapping
 
             table = {k.split(".", 1)[1]: v for k, v in overrides.items() if k.split(".")[0] == "cables"}
             current = self.cables.to_mapping() if self.cables is not None else {}
@@ -484,7 +484,7 @@ def _build_cables(robot_table: Any, exp_table: Any, robot_source: str, source: s
     experiment's [cables] on top (checked in the experiment); None when both are absent."""
     if robot_table is None and exp_table is None:
         return None
-    from cdprlab.models.cable_plant import merge_tables, settings_from_mapping
+    from cdprlab.cable_plant import merge_tables, settings_from_mapping
 
     if robot_table is not None:
         settings_from_mapping(robot_table, robot_source)

@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-import cdprlab
 from cdprlab.errors import OutputError
+from cdprlab.version import __version__
 
 MARKER = ".cdprlab-output"
 LOCK_SUFFIX = ".cdprlab-lock"
@@ -71,7 +71,7 @@ def write_marker(folder: Path, command: str | None = None) -> None:
     """Write the marker (tool, version, command, time) into ``folder``, atomically."""
     info = {
         "tool": "cdprlab",
-        "version": cdprlab.__version__,
+        "version": __version__,
         "command": command or command_line(),
         "time": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
@@ -381,7 +381,7 @@ def summary(result) -> dict[str, Any]:
         "experiment": result.experiment.name,
         "status": result.status,
         "message": result.message,
-        "cdprlab_version": cdprlab.__version__,
+        "cdprlab_version": __version__,
         "wall_time_s": result.wall_time,
         "counters": result.counters,
         "metrics": result.metrics(),
@@ -475,7 +475,7 @@ def write_result(result, folder: Path, formats=("csv",)) -> Path:
                 writer.writerow([k, v])
         (tmp / "summary.json").write_text(json.dumps(info, indent=2, default=float) + "\n")
         (tmp / "experiment.toml").write_text(
-            f"# resolved experiment written by cdprlab {cdprlab.__version__}; `cdprlab run` re-runs it\n"
+            f"# resolved experiment written by cdprlab {__version__}; `cdprlab run` re-runs it\n"
             + result.experiment.to_toml()
         )
     return folder

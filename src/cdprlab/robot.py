@@ -218,8 +218,8 @@ def load_robot(name_or_path: str | Path, overrides: dict[str, Any] | None = None
 
 def any_robot_from_mapping(data: dict[str, Any], source: str, prefix: str = "") -> Robot | SpatialRobot:
     """A planar :class:`Robot` or a :class:`SpatialRobot`, by the file's ``kind`` key."""
-    if "cables" in data:  # the true plant's cable model (cdprlab.models.cable_plant), not a robot field
-        from cdprlab.models.cable_plant import settings_from_mapping
+    if "cables" in data:  # the true plant's cable model (cdprlab.cable_plant), not a robot field
+        from cdprlab.cable_plant import settings_from_mapping
 
         settings_from_mapping(data["cables"], source)
         data = {k: v for k, v in data.items() if k != "cables"}

@@ -200,7 +200,7 @@ def _true_plant(exp: Experiment, model, true_robot, X0) -> Built:
     pulleys = getattr(true_robot, "pulleys", None) is not None  # ideal cables through pulleys: the rigid plant
     if (exp.cables is None or exp.cables.ideal) and not pulleys:
         return model.plant(true_robot)
-    from cdprlab.models.cable_plant import IDEAL, build_cable_plant
+    from cdprlab.cable_plant import IDEAL, build_cable_plant
 
     margin = float(getattr(exp.controller, "margin", exp.allocation.margin))  # the first command's bounds
     return build_cable_plant(true_robot, exp.cables or IDEAL, X0, exp.simulation, exp.source, margin=margin)
@@ -210,7 +210,7 @@ def _cable_info(result: Result, plant: Built) -> None:
     """The cable plant's facts in result.info and its slack intervals as ``cable-slack`` events."""
     if "cable_model" not in plant.info:
         return
-    from cdprlab.models.cable_plant import slack_events
+    from cdprlab.cable_plant import slack_events
 
     info = plant.info
     result.info["cable_model"] = info["cable_model"]
@@ -327,7 +327,7 @@ class Result:
 
 
 def preflight(experiment: Experiment) -> None:
-    """The checks before a run: the desired path must be wrench-feasible (cdprlab.workspace.check_path,
+    """The checks before a run: the desired path must be wrench-feasible (cdprlab.path_check.check_path,
     when ``simulation.check_workspace`` is on); raises :class:`~cdprlab.errors.WorkspaceError`."""
     if experiment.simulation.check_workspace and getattr(experiment.robot, "kind", "planar") == "spatial":
         from cdprlab.spatial_checks import check_spatial_path
@@ -335,7 +335,7 @@ def preflight(experiment: Experiment) -> None:
         check_spatial_path(experiment)
         return
     if experiment.simulation.check_workspace:
-        from cdprlab.workspace import check_path
+        from cdprlab.path_check import check_path
 
         check_path(experiment)
 

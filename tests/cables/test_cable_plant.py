@@ -1,4 +1,4 @@
-"""The cable plants of cdprlab.models.cable_plant against things they do not compute themselves.
+"""The cable plants of cdprlab.cable_plant against things they do not compute themselves.
 
 Energy (platform kinetic + gravity + strain energy from the library's own geometry) with the drums
 locked, integrated by scipy's DOP853: conserved with c = 0, and with c > 0 it falls by the integral
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from cdprlab import cable_plant as cp
 from cdprlab.errors import ConfigError
 from cdprlab.experiment import load_experiment
-from cdprlab.models import cable_plant as cp
 from cdprlab.models.spatial import platform_terms
 from cdprlab.robot import load_robot
 

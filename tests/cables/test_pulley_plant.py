@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from cdprlab import cable_plant as cp
 from cdprlab.experiment import load_experiment
-from cdprlab.models import cable_plant as cp
 from cdprlab.models.spatial import ACT_DAMPING, ACT_INERTIA, plant_derivative, platform_terms
 from cdprlab.robot import Pulleys, load_robot
 

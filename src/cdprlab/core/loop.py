@@ -132,7 +132,7 @@ def closed_loop(n_steps, dt, substeps, record_every, y, bus, plant, integ, senso
 _KERNEL_MODULES = ("core", "models", "control", "fractional", "trajectory", "disturbance")
 _KERNEL_FILES: tuple[str, ...] = ("dynamics.py", "kinematics.py", "tension.py")
 _KERNEL_FILES += ("jit.py", "allocation.py", "spatial_paths.py", "sensing.py", "sensors.py", "drives.py")
-_KERNEL_FILES += ("cables.py",)  # the cable plant's per-cable kernels (cdprlab.models.cable_plant)
+_KERNEL_FILES += ("cables.py", "cable_plant.py")  # the plants of real cables and their per-cable kernels
 
 
 def cache_folder() -> Path:

@@ -99,11 +99,10 @@ class CaputoMethod:
         raise NotImplementedError(f"method {self.name!r} cannot grow its history")
 
     def header(self, alpha: float, dt: float, channels: int, horizon: float, size: int, c0: float, c1: float):
-        """The common head of ``params`` (the code is the method's position in the registry)."""
-        from cdprlab.fractional.methods import METHOD_CODES
-
+        """The common head of ``params``; its code slot is -1 until :class:`cdprlab.fractional.Caputo` writes the
+        method's position in the registry (the registry imports the methods, not the other way round)."""
         h = np.zeros(HDR)
-        h[P_CODE] = METHOD_CODES[self.name]
+        h[P_CODE] = -1.0
         h[P_ALPHA] = alpha
         h[P_DT] = dt
         h[P_CH] = channels

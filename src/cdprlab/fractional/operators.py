@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from cdprlab.fractional.method import P_HORIZON, CaputoMethod, MethodArrays
+from cdprlab.fractional.method import P_CODE, P_HORIZON, CaputoMethod, MethodArrays
 from cdprlab.fractional.methods import METHOD_CODES, METHODS, caputo_run, caputo_step, method_spec
 
 __all__ = [
@@ -140,6 +140,7 @@ class Caputo:
 
     def _take(self, arrays: MethodArrays) -> None:
         self.params = np.ascontiguousarray(arrays.params, dtype=np.float64)
+        self.params[P_CODE] = self.code
         self.state = arrays.state
         self.size = arrays.size
         self.effective_horizon = arrays.effective_horizon

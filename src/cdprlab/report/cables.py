@@ -21,7 +21,6 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
-import cdprlab
 from cdprlab import cable_comparison as CC
 from cdprlab import sag_comparison as SC
 from cdprlab.control import FractionalSMC
@@ -32,6 +31,7 @@ from cdprlab.report import findings as fnd
 from cdprlab.report import html as H
 from cdprlab.report import page as P
 from cdprlab.report import spatial as S
+from cdprlab.version import __version__
 
 STUDY = "cogiro-steel-modulus"
 QUICK_SAMPLES = 3
@@ -358,7 +358,7 @@ def _tables(rep: CableReport, folder: Path) -> list[Path]:
     ]
     md_path = folder / "comparison.md"
     md_path.write_text(
-        f"# Ideal against real cables, FO-SMC and SMC (cdprlab {cdprlab.__version__}, {rep.date})\n\n"
+        f"# Ideal against real cables, FO-SMC and SMC (cdprlab {__version__}, {rep.date})\n\n"
         + P.markdown_table(header, cells)
         + "\n\nSI values in comparison.csv.\n"
     )

@@ -22,10 +22,10 @@ import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-import cdprlab
 from cdprlab import assumptions as assumptions_register
 from cdprlab.report import html as H
 from cdprlab.report.runs import flat_settings
+from cdprlab.version import __version__
 
 
 def progress_bar(console: Console | None) -> Progress:
@@ -65,7 +65,7 @@ def meta(date: str, seed: int, quick: bool, started: float, cmd: str) -> str:
     """The header line (HTML): version, date, seed, mode, the time the runs took and the command."""
     elapsed = time.perf_counter() - started
     return (
-        f"cdprlab {H.esc(cdprlab.__version__)} · generated {H.esc(date)} · seed {seed} · "
+        f"cdprlab {H.esc(__version__)} · generated {H.esc(date)} · seed {seed} · "
         f"{'quick mode · ' if quick else ''}computed in {elapsed:.1f} s before this page was written · "
         f"command <code>{H.esc(cmd)}</code>"
     )

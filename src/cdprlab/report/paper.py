@@ -16,7 +16,6 @@ from typing import Any
 
 from rich.console import Console
 
-import cdprlab
 from cdprlab import assumptions as assumptions_register
 from cdprlab.control import FractionalSMC
 from cdprlab.errors import ConfigError
@@ -26,6 +25,7 @@ from cdprlab.report import html as H
 from cdprlab.report import page as P
 from cdprlab.report.runs import CASES, CONDITIONS, build_experiment, flat_settings
 from cdprlab.report.sweeps import AlphaSweep, GainSweep, alpha_sweep, gain_sweep
+from cdprlab.version import __version__
 
 # the sweeps: factors of the resolved Lambda0 and K0, and the orders
 LAMBDA_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -273,7 +273,7 @@ def _tables(rep: Reproduction, folder: Path) -> list[Path]:
     header, disp = _display_rows(rep)
     md_path = folder / "comparison.md"
     md_path.write_text(
-        f"# Cases I and II with and without disturbance (cdprlab {cdprlab.__version__}, {rep.date})\n\n"
+        f"# Cases I and II with and without disturbance (cdprlab {__version__}, {rep.date})\n\n"
         + P.markdown_table(header, disp)
         + "\n\nSI units scaled as in the header; raw values in comparison.csv.\n"
     )

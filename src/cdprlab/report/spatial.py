@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
-import cdprlab
 from cdprlab import config
 from cdprlab.control import FractionalSMC
 from cdprlab.errors import ConfigError
@@ -32,6 +31,7 @@ from cdprlab.report import findings as fnd
 from cdprlab.report import html as H
 from cdprlab.report import page as P
 from cdprlab.report.runs import flat_settings
+from cdprlab.version import __version__
 
 # (key, preset, label) of the three compared cases
 CASES: tuple[tuple[str, str, str], ...] = (
@@ -350,7 +350,7 @@ def _tables(rep: SpatialReport, folder: Path) -> list[Path]:
     header, disp = _controller_table(rep)
     md_path = folder / "comparison.md"
     md_path.write_text(
-        f"# FO-SMC against SMC on the spatial robots (cdprlab {cdprlab.__version__}, {rep.date})\n\n"
+        f"# FO-SMC against SMC on the spatial robots (cdprlab {__version__}, {rep.date})\n\n"
         + P.markdown_table(header, disp)
         + "\n\nEvery run's metrics in SI units: comparison.csv.\n"
     )

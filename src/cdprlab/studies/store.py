@@ -31,9 +31,9 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-import cdprlab
 from cdprlab import io
 from cdprlab.errors import ConfigError
+from cdprlab.version import __version__
 
 MARKER = "study.json"
 
@@ -57,7 +57,7 @@ def code_fingerprint() -> str:
     import numpy
     import scipy
 
-    root = Path(cdprlab.__file__).resolve().parent
+    root = Path(__file__).resolve().parent.parent
     digest = hashlib.sha256(f"{numpy.__version__} {scipy.__version__} {numba.__version__}".encode())
     for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts):
         digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
@@ -99,7 +99,7 @@ class ChunkStore:
                     "",
                     f"the results in {folder} were computed by other code (cdprlab "
                     f"{stored.get('cdprlab_version', '?')}, code {str(stored.get('code', 'not recorded'))[:12]}; "
-                    f"this is {cdprlab.__version__}, code {code_fingerprint()[:12]}): a resumed table would mix "
+                    f"this is {__version__}, code {code_fingerprint()[:12]}): a resumed table would mix "
                     "the two; use --fresh to compute them again, or choose another --out",
                 )
             if fresh:
@@ -130,7 +130,7 @@ class ChunkStore:
                 "name": study.name,
                 "kind": study.kind,
                 "source": study.source,
-                "cdprlab_version": cdprlab.__version__,
+                "cdprlab_version": __version__,
                 "code": code_fingerprint(),
             }
             write_atomic(marker, json.dumps(info, indent=2) + "\n")

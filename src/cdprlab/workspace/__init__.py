@@ -1,4 +1,4 @@
-"""Workspace analysis: where the cables can hold the platform, and the path check of a run.
+"""Workspace analysis: where the cables can hold the platform.
 
 Pose-wise tests and margins (:mod:`cdprlab.workspace.pose`, compiled kernels in
 :mod:`cdprlab.workspace.kernels`): :func:`wrench_closure_margin`, :func:`capacity_margin`,
@@ -7,9 +7,10 @@ Pose-wise tests and margins (:mod:`cdprlab.workspace.pose`, compiled kernels in
 and rays from a centre (:mod:`cdprlab.workspace.grid`), jobs and their outputs
 (:mod:`cdprlab.workspace.job`, :mod:`cdprlab.workspace.output`). See docs/workspace.md.
 
-:func:`check_path` (the wrench-feasibility check of a desired path before a simulation,
-:mod:`cdprlab.workspace.path`) is here as before. Every name is imported on first use (PEP 562),
-so that the CLI, which registers ``cdprlab workspace``, starts without loading the kernels.
+The wrench-feasibility check of a desired path before a simulation is :func:`cdprlab.path_check.check_path`
+(a pre-run check the simulation calls, so it lives below the simulation, beside :mod:`cdprlab.spatial_checks`).
+Every name is imported on first use (PEP 562), so that the CLI, which registers ``cdprlab workspace``, starts
+without loading the kernels.
 """
 
 from __future__ import annotations
@@ -18,7 +19,6 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from cdprlab.workspace.path import _check_samples, check_path, first_bad_sample
     from cdprlab.workspace.pose import (
         WrenchSet,
         capacity_margin,
@@ -31,9 +31,6 @@ if TYPE_CHECKING:
     )
 
 _WHERE = {
-    "check_path": "cdprlab.workspace.path",
-    "_check_samples": "cdprlab.workspace.path",
-    "first_bad_sample": "cdprlab.workspace.path",
     "WrenchSet": "cdprlab.workspace.pose",
     "wrench_closure_margin": "cdprlab.workspace.pose",
     "capacity_margin": "cdprlab.workspace.pose",
@@ -46,11 +43,8 @@ _WHERE = {
 
 __all__ = [
     "WrenchSet",
-    "_check_samples",
     "capacity_margin",
-    "check_path",
     "feasible",
-    "first_bad_sample",
     "min_cable_distance",
     "platform_penetration",
     "static_margin",

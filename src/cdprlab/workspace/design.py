@@ -190,7 +190,7 @@ def design_page(job, table, summary, fig_path: Path) -> str:
 
 def summarise_designs(job, table: list[dict[str, Any]]) -> dict[str, Any]:
     """The summary of a design study: per design its label, overrides and area / volume."""
-    import cdprlab
+    from cdprlab.version import __version__
     from cdprlab.workspace.pose import get_model
 
     model = get_model(job.robot)
@@ -210,5 +210,5 @@ def summarise_designs(job, table: list[dict[str, Any]]) -> dict[str, Any]:
         "measure_unit": "*".join(axis_units) if len(set(axis_units)) > 1 else f"{axis_units[0]}^{q}",
         "designs": [{k: r[k] for k in ("label", "robot_set", "inside", "measure_grid", "measure_rays")} for r in table],
         "largest": None if best is None else best["label"],
-        "cdprlab_version": cdprlab.__version__,
+        "cdprlab_version": __version__,
     }

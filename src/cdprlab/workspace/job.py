@@ -456,7 +456,7 @@ def _run_claimed(job, out: Path, executor, *, fresh: bool, progress, products: b
 
 
 def summarise(job: WorkspaceJob, cols: dict[str, np.ndarray], bnd, t_grid: float, t_bnd: float) -> dict[str, Any]:
-    import cdprlab
+    from cdprlab.version import __version__
 
     model = get_model(job.robot)
     margin = cols["margin"]
@@ -491,7 +491,7 @@ def summarise(job: WorkspaceJob, cols: dict[str, np.ndarray], bnd, t_grid: float
         "margin_min": float(finite.min()) if finite.size else None,
         "seconds_grid": round(t_grid, 3),
         "seconds_boundary": round(t_bnd, 3),
-        "cdprlab_version": cdprlab.__version__,
+        "cdprlab_version": __version__,
     }
     if bnd is not None:
         out["boundary"] = {

@@ -6,8 +6,8 @@ import pytest
 
 from cdprlab.errors import ConfigError, WorkspaceError
 from cdprlab.experiment import load_experiment
+from cdprlab.path_check import _check_samples, check_path
 from cdprlab.trajectory import sample
-from cdprlab.workspace import _check_samples, check_path
 
 CASES = [(r, tmax, period) for r in (0.2, 0.5, 0.7) for tmax in (60.0, 20.0, 12.0) for period in (5.0, 1.2)]
 
