@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+import cdprlab.jit  # noqa: F401  (the package's cache stamp, before any @njit of this module)
 from cdprlab.kinematics import cable_geometry, jacobian_rate_kernel
 
 # layout of the packed dynamic parameters

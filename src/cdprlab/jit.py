@@ -1,8 +1,22 @@
-"""Numba settings shared by the compiled kernels."""
+"""Numba settings shared by the compiled kernels, and the package stamp of their on-disk cache.
+
+numba's cache checks only the source of the function's own file, while a cached function carries the machine
+code of every function it calls, so editing one kernel left every cached caller in another file running the old
+code (measured: a caller in a.py of an edited b.py kept b's old result). Importing this module makes the cache
+stamp of every compiled function of this package also cover the source of every package file that uses numba
+(:func:`install_package_stamp`): an edit of any kernel recompiles the package's cached functions. Every module
+that compiles a function imports this module first (directly or through :mod:`cdprlab.core.kernels`);
+tests/test_jit_cache.py checks both.
+"""
 
 from __future__ import annotations
 
+import functools
+import hashlib
+from pathlib import Path
 from typing import Any
+
+from numba.core import caching
 
 #: ``@njit(..., **NO_RUNTIME)``: compile without numba's runtime (its ``_nrt`` flag), so a kernel that
 #: allocates nothing does no (atomic) reference counting on its array arguments.
@@ -40,3 +54,51 @@ class Layout:
                 raise ValueError(f"{name}: expected {size} values, got {arr.size}")
             out[self.offset[name] : self.offset[name] + size] = arr
         return out
+
+
+@functools.cache
+def source_fingerprint(root: Path) -> str:
+    """sha256 of the path and content of every ``.py`` file under ``root`` that mentions numba."""
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_bytes()
+        if "__pycache__" not in path.parts and b"numba" in text:
+            digest.update(path.relative_to(root).as_posix().encode() + b"\0" + text + b"\0")
+    return digest.hexdigest()
+
+
+def install_package_stamp(root: Path) -> None:
+    """Make numba's cache stamp of every function defined under ``root`` (a package folder) its file's stamp and
+    :func:`source_fingerprint` of ``root``: locators for numba's user-provided, in-tree and user-wide cache folders,
+    put before numba's own, which take the functions defined elsewhere."""
+    root = Path(root).resolve()
+    locators = _numba("CacheImpl")._locator_classes
+    if any(getattr(cls, "package_root", None) == root for cls in locators):
+        return
+    made = []
+    for name in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator"):
+        base = _numba(name)
+
+        class PackageLocator(base):  # type: ignore[valid-type, misc]
+            package_root = root
+
+            def get_source_stamp(self):
+                return (super().get_source_stamp(), source_fingerprint(self.package_root))
+
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if not Path(py_file).resolve().is_relative_to(cls.package_root):
+                    return None
+                return super().from_function(py_func, py_file)
+
+        PackageLocator.__name__ = PackageLocator.__qualname__ = f"Package{name}"
+        made.append(PackageLocator)
+    locators[:0] = made
+
+
+def _numba(name: str) -> Any:
+    """numba.core.caching's class ``name`` (numba < 0.61 named it with a leading underscore)."""
+    return getattr(caching, name, None) or getattr(caching, f"_{name}")
+
+
+install_package_stamp(Path(__file__).resolve().parent)

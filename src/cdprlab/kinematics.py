@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+import cdprlab.jit  # noqa: F401  (the package's cache stamp, before any @njit of this module)
 from cdprlab.errors import KinematicsError
 
 

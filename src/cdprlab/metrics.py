@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+import cdprlab.jit  # noqa: F401  (the package's cache stamp, before any @njit of this module)
+
 
 @dataclass(frozen=True)
 class Metric:

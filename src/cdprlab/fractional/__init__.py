@@ -15,6 +15,7 @@ Public API:
 See ``docs/fractional.md``.
 """
 
+import cdprlab.jit  # noqa: F401  (the package's cache stamp, before the methods' @njit)
 from cdprlab.fractional.exponentials import DEFAULT_HORIZON, SumOfExponentials, soe_kernel
 from cdprlab.fractional.fode import solve_fode
 from cdprlab.fractional.method import CaputoMethod, OptionError

@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numba import njit
 
+import cdprlab.jit  # noqa: F401  (the package's cache stamp, before any @njit of this module)
 from cdprlab.core.component import Built
 from cdprlab.errors import ConfigError
 
