@@ -183,3 +183,53 @@ def test_fast_l1_in_place_equals_separate_output(channels):
         buf = row.copy()
         caputo_step(b.code, b.params, b.state, buf, buf)
         assert np.array_equal(out, buf)
+
+
+@pytest.mark.parametrize("p", [0, 1, 3, 4, 5, 8, 11, 67])
+def test_lane_history_is_the_scalar_update_and_four_lane_sum(p):
+    """The vector pass against the scalar recursion and the documented four-lane sum, for every p % 4 (the tail
+    nodes go to lane 0) and 1, 2, 3, 6 channels starting at an offset into the state."""
+    from numba import njit
+
+    from cdprlab.fractional.fast_l1 import lane_history
+    from cdprlab.fractional.method import HDR
+
+    @njit
+    def one(params, state, p, vs, y2, y1):
+        return lane_history(params, state, p, vs, (y2, y1))
+
+    @njit
+    def two(params, state, p, vs, y):
+        return lane_history(params, state, p, vs, (y[0], y[1], y[2], y[3]))
+
+    @njit
+    def three(params, state, p, vs, y):
+        return lane_history(params, state, p, vs, (y[0], y[1], y[2], y[3], y[4], y[5]))
+
+    @njit
+    def six(params, state, p, vs, y):
+        ys = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11])
+        return lane_history(params, state, p, vs, ys)
+
+    rng = np.random.default_rng(p)
+    params = np.concatenate([rng.normal(size=HDR), rng.uniform(0.0, 1.0, p), rng.normal(size=2 * p)])
+    d, a, b = params[HDR : HDR + p], params[HDR + p : HDR + 2 * p], params[HDR + 2 * p :]
+    m = p // 4
+    for ch, f in ((1, None), (2, two), (3, three), (6, six)):
+        vs = 5
+        state = rng.normal(size=vs + ch * p + 3)
+        y = rng.normal(size=2 * ch)
+        want_state = state.copy()
+        want = []
+        for c in range(ch):
+            v = want_state[vs + c * p : vs + (c + 1) * p]
+            v[:] = d * v + a * y[2 * c] + b * y[2 * c + 1]
+            lanes = [np.concatenate([v[0 : 4 * m : 4], v[4 * m :]])] + [v[j : 4 * m : 4] for j in (1, 2, 3)]
+            s = [0.0, 0.0, 0.0, 0.0]
+            for j, seq in enumerate(lanes):
+                for value in seq:  # in order, one addition at a time
+                    s[j] += value
+            want.append((s[0] + s[1]) + (s[2] + s[3]))
+        got = one(params, state, p, vs, y[0], y[1]) if f is None else f(params, state, p, vs, y)
+        assert np.array_equal(np.array(got), np.array(want)), (ch, got, want)
+        assert np.array_equal(state, want_state), ch  # the states updated, nothing outside them touched

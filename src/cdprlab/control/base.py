@@ -155,6 +155,26 @@ def matvec(A, x, out):
         out[a] = acc
 
 
+def diagonal_flag(A: np.ndarray) -> float:
+    """1.0 when the square gain ``A`` is diagonal (every off-diagonal entry 0), else 0.0 (for :func:`gain_times`)."""
+    return 1.0 if not np.any(A - np.diag(np.diag(A))) else 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def gain_times(A, diagonal, x, out):
+    """out = A x; with ``diagonal`` != 0 (A diagonal, :func:`diagonal_flag`) out_a = A_aa x_a.
+
+    For a diagonal A and finite x the two give the same values: the row sum of :func:`matvec` adds only zeros
+    to A_aa x_a (exact), so only the sign of a zero result can differ (0.0 + -0.0 is +0.0). A non-finite x_b
+    stays in its channel on the diagonal path (the row sums would turn 0 x_b into NaN on every channel).
+    """
+    if diagonal != 0.0:
+        for a in range(x.shape[0]):
+            out[a] = A[a, a] * x[a]
+    else:
+        matvec(A, x, out)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def model_output(Meq, heq, acc, v):
     """v = M_eq_hat acc + h_eq_hat (eq. 33's outer structure)."""

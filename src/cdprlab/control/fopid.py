@@ -25,8 +25,9 @@ from cdprlab.control.base import (
     FRACTIONAL_OPTIONS_DOC,
     caputo_method,
     check_jacobian,
+    diagonal_flag,
     fractional_operator,
-    matvec,
+    gain_times,
     model_output,
     parse_gain,
     scratch,
@@ -34,26 +35,26 @@ from cdprlab.control.base import (
 from cdprlab.core.component import M_HEQ, M_MEQ, Built
 from cdprlab.core.kernels import JIT
 from cdprlab.errors import ConfigError
-from cdprlab.fractional import caputo_step
+from cdprlab.fractional.methods import caputo_step2
 
 
 @njit(**JIT)
 def fopid_step(data, model, dt, e, edot, xdd_d, out, s):
     """a = Xdd_d + Kp e + Ki I^lambda e + Kd D^mu e; v = M_eq a + h_eq; s records I^lambda e."""
-    Kp, Ki, Kd, integral, e_prev, started, p_int, s_int, p_der, s_der, w1, w2, w3 = data
+    Kp, Ki, Kd, integral, e_prev, flags, p_int, s_int, p_der, s_der, w1, w2, w3 = data
     n = e.shape[0]
     for a in range(n):  # trapezoid rule for int_0^t e, zero at the first sample
-        if started[0] > 0.0:
+        if flags[0] > 0.0:
             integral[a] += 0.5 * dt * (e[a] + e_prev[a])
         e_prev[a] = e[a]
-    started[0] = 1.0
-    caputo_step(int(p_int[0]), p_int, s_int, integral, s)
-    caputo_step(int(p_der[0]), p_der, s_der, e, w1)
-    matvec(Kd, w1, w2)
-    matvec(Ki, s, w1)
+    flags[0] = 1.0  # started; flags[1:4]: 1.0 where Kp, Ki, Kd are diagonal (gain_times multiplies per channel)
+    # both operators in one dispatcher call: s = I^lambda e, w1 = D^mu e
+    caputo_step2(int(p_int[0]), p_int, s_int, integral, s, int(p_der[0]), p_der, s_der, e, w1)
+    gain_times(Kd, flags[3], w1, w2)
+    gain_times(Ki, flags[2], s, w1)
     for a in range(n):
         w3[a] = xdd_d[a] + w1[a] + w2[a]
-    matvec(Kp, e, w1)
+    gain_times(Kp, flags[1], e, w1)
     for a in range(n):
         w3[a] += w1[a]
     model_output(model[M_MEQ], model[M_HEQ], w3, out)
@@ -100,7 +101,7 @@ class FractionalPID:
             Kd,
             np.zeros(n),
             np.zeros(n),
-            np.zeros(1),
+            np.array([0.0, diagonal_flag(Kp), diagonal_flag(Ki), diagonal_flag(Kd)]),
             integral_op.params,
             integral_op.state,
             derivative_op.params,

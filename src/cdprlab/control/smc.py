@@ -24,8 +24,9 @@ from cdprlab.control.base import (
     FRACTIONAL_OPTIONS_DOC,
     caputo_method,
     check_jacobian,
+    diagonal_flag,
     fractional_operator,
-    matvec,
+    gain_times,
     model_output,
     parse_gain,
     scratch,
@@ -34,12 +35,16 @@ from cdprlab.control.switching import SWITCHING, switch, switching_function
 from cdprlab.core.component import M_HEQ, M_MEQ, Built
 from cdprlab.core.kernels import JIT_INLINE
 from cdprlab.errors import ConfigError
-from cdprlab.fractional import Caputo, caputo_step
+from cdprlab.fractional import Caputo
+from cdprlab.fractional.methods import caputo_step2
 from cdprlab.jit import Layout
 
-SCALARS = Layout(switching=1, boundary_layer=1)
+# diagonal_Lambda / diagonal_K: 1.0 when that gain is diagonal (the presets' case), then multiplied per channel
+SCALARS = Layout(switching=1, boundary_layer=1, diagonal_Lambda=1, diagonal_K=1)
 _SWITCH = SCALARS.offset["switching"]
 _WIDTH = SCALARS.offset["boundary_layer"]
+_DIAG_LAMBDA = SCALARS.offset["diagonal_Lambda"]
+_DIAG_K = SCALARS.offset["diagonal_K"]
 
 
 @njit(**JIT_INLINE)
@@ -47,20 +52,21 @@ def fosmc_step(data, model, dt, e, edot, xdd_d, out, s):
     """s = D^alpha e + Lambda e; v = M_eq (Xdd_d + D^(1-alpha)(Lambda e_dot) + K sw(s)) + h_eq."""
     scalars, Lam, K, p1, s1, p2, s2, w1, w2, w3 = data
     n = e.shape[0]
-    caputo_step(int(p1[0]), p1, s1, e, w1)
-    matvec(Lam, e, w2)
+    diag_lam = scalars[_DIAG_LAMBDA]
+    gain_times(Lam, diag_lam, edot, w2)
+    # both operators in one dispatcher call: w1 = D^alpha e, w3 = D^(1-alpha)(Lambda e_dot)
+    caputo_step2(int(p1[0]), p1, s1, e, w1, int(p2[0]), p2, s2, w2, w3)
+    gain_times(Lam, diag_lam, e, w2)
     for a in range(n):
         s[a] = w1[a] + w2[a]
-    matvec(Lam, edot, w2)
-    caputo_step(int(p2[0]), p2, s2, w2, w1)
     kind = int(scalars[_SWITCH])
     width = scalars[_WIDTH]
     for a in range(n):
-        w3[a] = switch(kind, s[a], width)
-    matvec(K, w3, w2)
+        w1[a] = switch(kind, s[a], width)
+    gain_times(K, scalars[_DIAG_K], w1, w2)
     for a in range(n):
-        w3[a] = xdd_d[a] + w1[a] + w2[a]
-    model_output(model[M_MEQ], model[M_HEQ], w3, out)
+        w1[a] = xdd_d[a] + w3[a] + w2[a]
+    model_output(model[M_MEQ], model[M_HEQ], w1, out)
 
 
 @dataclass(frozen=True)
@@ -105,7 +111,12 @@ class FractionalSMC:
         Lam = parse_gain(self.Lambda, "", "Lambda", n=n)
         K = parse_gain(self.K, "", "K", n=n)
         sw = switching_function(self.switching, self.boundary_layer)
-        scalars = SCALARS.pack(switching=sw.code, boundary_layer=sw.boundary_layer)
+        scalars = SCALARS.pack(
+            switching=sw.code,
+            boundary_layer=sw.boundary_layer,
+            diagonal_Lambda=diagonal_flag(Lam),
+            diagonal_K=diagonal_flag(K),
+        )
         op1, op2 = self.operators(dt, n_steps, n)
         data = (scalars, Lam, K, op1.params, op1.state, op2.params, op2.state, *scratch(n))
         return Built({"control": f"{__name__}:fosmc_step"}, data, {"operators": (op1, op2)})

@@ -27,7 +27,10 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from cdprlab.fractional.exponentials import DEFAULT_HORIZON, soe_kernel
 from cdprlab.fractional.method import (
@@ -39,227 +42,159 @@ from cdprlab.fractional.method import (
     MethodArrays,
     OptionError,
     rgamma,
-    sum_lanes,
-    view,
 )
 
 
-@njit(cache=True)
-def history(decay, a, b, v, y2, y1):
-    """V <- decay V + a y2 + b y1 ; returns sum(V). Contiguous, vectorisable."""
-    for k in range(v.size):
-        v[k] = decay[k] * v[k] + a[k] * y2 + b[k] * y1
-    return sum_lanes(v)
+@intrinsic
+def lane_history(typingctx, params, state, p, vs, ys):
+    """V <- decay V + a y2 + b y1 and sum(V) for C channels in one pass over the nodes, in 4-wide vectors.
+
+    ``params`` holds decay, a, b (each of length ``p``) from ``HDR``; the channels' states are
+    ``state[vs + c p : vs + (c + 1) p]``; ``ys`` is the tuple ``(y2_0, y1_0, ..., y2_{C-1}, y1_{C-1})``. Returns
+    the C sums. Every lane does the scalar update's operations in its order ((decay V + a y2) + b y1, no fused
+    multiply-add), and each channel's sum runs in four lanes, node k into lane k % 4 in node order, the last
+    p % 4 nodes into lane 0, then (l0 + l1) + (l2 + l3): bit for bit the scalar recursion summed by
+    ``cdprlab.fractional.method.sum_lanes``. Written as LLVM vector code (update and sum fused in one pass): it
+    measured ~0.7x the time of the scalar passes it replaced (docs/performance.md, section fo13). The bounds
+    (``HDR + 3 p <= params.size``, ``vs + C p <= state.size``) are not checked, as a kernel's indexing is not.
+    """
+    if not (isinstance(ys, types.UniTuple) and ys.dtype == types.float64 and ys.count % 2 == 0):
+        return None
+    if not (isinstance(p, types.Integer) and isinstance(vs, types.Integer)):
+        return None
+    for arr in (params, state):
+        if not (isinstance(arr, types.Array) and arr.ndim == 1 and arr.layout == "C" and arr.dtype == types.float64):
+            return None
+    ch = ys.count // 2
+    signature = types.UniTuple(types.float64, ch)(params, state, p, vs, ys)
+
+    def codegen(context, builder, sig, args):
+        intp = context.get_value_type(types.intp)
+        i32 = ir.IntType(32)
+        vec = ir.VectorType(ir.DoubleType(), 4)
+        vptr = vec.as_pointer()
+        pa = context.make_array(sig.args[0])(context, builder, args[0])
+        sa = context.make_array(sig.args[1])(context, builder, args[1])
+        size = context.cast(builder, args[2], sig.args[2], types.intp)
+        start = context.cast(builder, args[3], sig.args[3], types.intp)
+        yv = cgutils.unpack_tuple(builder, args[4], 2 * ch)
+        dptr = builder.gep(pa.data, [ir.Constant(intp, HDR)])
+        aptr = builder.gep(dptr, [size])
+        bptr = builder.gep(aptr, [size])
+        vptrs = [builder.gep(sa.data, [builder.add(start, builder.mul(size, ir.Constant(intp, c)))]) for c in range(ch)]
+
+        def splat(x):
+            out = ir.Constant(vec, ir.Undefined)
+            for i in range(4):
+                out = builder.insert_element(out, x, ir.Constant(i32, i))
+            return out
+
+        y2 = [splat(yv[2 * c]) for c in range(ch)]
+        y1 = [splat(yv[2 * c + 1]) for c in range(ch)]
+        accs = [cgutils.alloca_once_value(builder, ir.Constant(vec, [0.0] * 4)) for _ in range(ch)]
+        blocks = builder.udiv(size, ir.Constant(intp, 4))
+        with cgutils.for_range(builder, blocks, intp=intp) as loop:
+            off = builder.mul(loop.index, ir.Constant(intp, 4))
+            dk = builder.load(builder.bitcast(builder.gep(dptr, [off]), vptr), align=8)
+            ak = builder.load(builder.bitcast(builder.gep(aptr, [off]), vptr), align=8)
+            bk = builder.load(builder.bitcast(builder.gep(bptr, [off]), vptr), align=8)
+            for c in range(ch):
+                ptr = builder.bitcast(builder.gep(vptrs[c], [off]), vptr)
+                v = builder.load(ptr, align=8)
+                v = builder.fadd(builder.fadd(builder.fmul(dk, v), builder.fmul(ak, y2[c])), builder.fmul(bk, y1[c]))
+                builder.store(v, ptr, align=8)
+                builder.store(builder.fadd(builder.load(accs[c]), v), accs[c])
+        lane0 = [
+            cgutils.alloca_once_value(builder, builder.extract_element(builder.load(a), ir.Constant(i32, 0)))
+            for a in accs
+        ]
+        first = builder.mul(blocks, ir.Constant(intp, 4))
+        with cgutils.for_range(builder, size, start=first, intp=intp) as loop:
+            k = loop.index
+            dk = builder.load(builder.gep(dptr, [k]))
+            ak = builder.load(builder.gep(aptr, [k]))
+            bk = builder.load(builder.gep(bptr, [k]))
+            for c in range(ch):
+                ptr = builder.gep(vptrs[c], [k])
+                v = builder.load(ptr)
+                v = builder.fadd(
+                    builder.fadd(builder.fmul(dk, v), builder.fmul(ak, yv[2 * c])), builder.fmul(bk, yv[2 * c + 1])
+                )
+                builder.store(v, ptr)
+                builder.store(builder.fadd(builder.load(lane0[c]), v), lane0[c])
+        sums = []
+        for c in range(ch):
+            acc = builder.load(accs[c])
+            l1, l2, l3 = (builder.extract_element(acc, ir.Constant(i32, i)) for i in (1, 2, 3))
+            sums.append(builder.fadd(builder.fadd(builder.load(lane0[c]), l1), builder.fadd(l2, l3)))
+        return context.make_tuple(builder, sig.return_type, sums)
+
+    return signature, codegen
 
 
 @njit(cache=True, inline="always")
-def _update3(decay, a, b, v0, v1, v2, y20, y10, y21, y11, y22, y12):
-    """V <- decay V + a y2 + b y1 for three channels in one vectorised pass (decay[k], a[k], b[k] loaded once)."""
-    for k in range(v0.size):
-        d = decay[k]
-        ak = a[k]
-        bk = b[k]
-        v0[k] = d * v0[k] + ak * y20 + bk * y10
-        v1[k] = d * v1[k] + ak * y21 + bk * y11
-        v2[k] = d * v2[k] + ak * y22 + bk * y12
+def _ys(state, c, x0, xp, xpp):
+    """(y_{n-2}, y_{n-1}) of channel c (y = x - x_0)."""
+    return state[xpp + c] - state[x0 + c], state[xp + c] - state[x0 + c]
 
 
 @njit(cache=True, inline="always")
-def _sums3(v0, v1, v2):
-    """sum_lanes of three channels in one pass: the same four lanes per channel, in the same order (so each sum is
-    bit for bit sum_lanes'), but twelve independent chains, which the processor overlaps (one chain of four waits on
-    the adder's latency)."""
-    p0 = p1 = p2 = p3 = 0.0
-    q0 = q1 = q2 = q3 = 0.0
-    r0 = r1 = r2 = r3 = 0.0
-    m = v0.size // 4
-    for j in range(m):
-        k = 4 * j
-        p0 += v0[k]
-        q0 += v1[k]
-        r0 += v2[k]
-        p1 += v0[k + 1]
-        q1 += v1[k + 1]
-        r1 += v2[k + 1]
-        p2 += v0[k + 2]
-        q2 += v1[k + 2]
-        r2 += v2[k + 2]
-        p3 += v0[k + 3]
-        q3 += v1[k + 3]
-        r3 += v2[k + 3]
-    for k in range(4 * m, v0.size):
-        p0 += v0[k]
-        q0 += v1[k]
-        r0 += v2[k]
-    return (p0 + p1) + (p2 + p3), (q0 + q1) + (q2 + q3), (r0 + r1) + (r2 + r3)
-
-
-@njit(cache=True, inline="always")
-def history3(decay, a, b, v0, v1, v2, y20, y10, y21, y11, y22, y12):
-    """:func:`history` for three channels: one update pass and one summation pass for the three states
-    v0, v1, v2; returns the three sums, each bit for bit what history returns for its channel."""
-    _update3(decay, a, b, v0, v1, v2, y20, y10, y21, y11, y22, y12)
-    return _sums3(v0, v1, v2)
-
-
-@njit(cache=True, inline="always")
-def history2(decay, a, b, v0, v1, y20, y10, y21, y11):
-    """:func:`history3` for two channels (the last group when the channel count is not a multiple of 3)."""
-    for k in range(v0.size):
-        d = decay[k]
-        ak = a[k]
-        bk = b[k]
-        v0[k] = d * v0[k] + ak * y20 + bk * y10
-        v1[k] = d * v1[k] + ak * y21 + bk * y11
-    p0 = p1 = p2 = p3 = 0.0
-    q0 = q1 = q2 = q3 = 0.0
-    m = v0.size // 4
-    for j in range(m):
-        k = 4 * j
-        p0 += v0[k]
-        q0 += v1[k]
-        p1 += v0[k + 1]
-        q1 += v1[k + 1]
-        p2 += v0[k + 2]
-        q2 += v1[k + 2]
-        p3 += v0[k + 3]
-        q3 += v1[k + 3]
-    for k in range(4 * m, v0.size):
-        p0 += v0[k]
-        q0 += v1[k]
-    return (p0 + p1) + (p2 + p3), (q0 + q1) + (q2 + q3)
-
-
-@njit(cache=True, inline="always")
-def _update6(decay, a, b, v0, v1, v2, v3, v4, v5, state, c, x0, xp, xpp):
-    """V <- decay V + a y2 + b y1 for the six channels c..c+5 in one pass over the nodes (each node's coefficients
-    loaded once for the six; two passes of three measured ~10 % slower on 6 channels)."""
-    y20 = state[xpp + c] - state[x0 + c]
-    y10 = state[xp + c] - state[x0 + c]
-    y21 = state[xpp + c + 1] - state[x0 + c + 1]
-    y11 = state[xp + c + 1] - state[x0 + c + 1]
-    y22 = state[xpp + c + 2] - state[x0 + c + 2]
-    y12 = state[xp + c + 2] - state[x0 + c + 2]
-    y23 = state[xpp + c + 3] - state[x0 + c + 3]
-    y13 = state[xp + c + 3] - state[x0 + c + 3]
-    y24 = state[xpp + c + 4] - state[x0 + c + 4]
-    y14 = state[xp + c + 4] - state[x0 + c + 4]
-    y25 = state[xpp + c + 5] - state[x0 + c + 5]
-    y15 = state[xp + c + 5] - state[x0 + c + 5]
-    for k in range(v0.size):
-        d = decay[k]
-        ak = a[k]
-        bk = b[k]
-        v0[k] = d * v0[k] + ak * y20 + bk * y10
-        v1[k] = d * v1[k] + ak * y21 + bk * y11
-        v2[k] = d * v2[k] + ak * y22 + bk * y12
-        v3[k] = d * v3[k] + ak * y23 + bk * y13
-        v4[k] = d * v4[k] + ak * y24 + bk * y14
-        v5[k] = d * v5[k] + ak * y25 + bk * y15
-
-
-@njit(cache=True, inline="always")
-def _result(state, x, j, h, c_loc, c_prev, x0, xp):
-    """D^alpha x_n of channel j: c_loc (x_n - x_{n-1}) + c_prev y_{n-1} - h."""
-    return c_loc * (x[j] - state[xp + j]) + c_prev * (state[xp + j] - state[x0 + j]) - h
+def _emit(state, x, out, j, h, c_loc, c_prev, x0, xp, xpp):
+    """out_j = c_loc (x_n - x_{n-1}) + c_prev y_{n-1} - h, then x_{n-1} -> x_{n-2}, x_n -> x_{n-1} (x may be out)."""
+    r = c_loc * (x[j] - state[xp + j]) + c_prev * (state[xp + j] - state[x0 + j]) - h
+    state[xpp + j] = state[xp + j]
+    state[xp + j] = x[j]
+    out[j] = r
 
 
 # inline='always' (numba IR inlining into the dispatcher, compiled once per process and shared by every loop): a
-# call kept ~25 ns of reference counting on the array arguments per step; the history passes inlined measured
-# ~5 % faster than called on 6 channels.
+# call kept ~25 ns of reference counting on the array arguments per step.
 @njit(cache=True, inline="always")
 def fast_l1_step(params, state, x, out, nch, n):
     """D^alpha x_n by fast-L1 (n >= 1; x_{n-1}, x_{n-2} start as x_0, copied there at the first sample).
 
-    The exponentials' states are channels x P lanes (channel-major, contiguous). Six channels are updated in one
-    pass over the nodes (each node's coefficients loaded once for the six), other counts three, two or one per pass;
-    every channel's sum is sum_lanes' (four lanes in a fixed order), so the result does not depend on the grouping.
-    Each group's results are computed, then x_{n-1} -> x_{n-2}, x_n -> x_{n-1}, then out is written (x and out
-    may be the same array).
+    The exponentials' states are channels x P lanes (channel-major, contiguous). Channels go through
+    :func:`lane_history` six at a time (the spatial controllers' six axes: one pass over the nodes, each node's
+    coefficients loaded once for the six), then three, then two or one; every channel's sum is ``sum_lanes``' (four
+    lanes in a fixed order), so the result does not depend on the grouping.
     """
     p = int(params[P_SIZE])
     c_loc = params[P_C0]
     c_prev = params[P_C1]
-    decay = view(params, HDR, p)
-    a = view(params, HDR + p, p)
-    b = view(params, HDR + 2 * p, p)
     x0 = 1
     xp = 1 + nch
     xpp = 1 + 2 * nch
     vs = 1 + 3 * nch
     c = 0
-    if nch == 6:  # the spatial controllers' six axes: one pass (constant offsets measured faster than a loop of 6s)
-        v0 = view(state, vs, p)
-        v1 = view(state, vs + p, p)
-        v2 = view(state, vs + 2 * p, p)
-        v3 = view(state, vs + 3 * p, p)
-        v4 = view(state, vs + 4 * p, p)
-        v5 = view(state, vs + 5 * p, p)
-        _update6(decay, a, b, v0, v1, v2, v3, v4, v5, state, 0, x0, xp, xpp)
-        h0, h1, h2 = _sums3(v0, v1, v2)
-        h3, h4, h5 = _sums3(v3, v4, v5)
-        r0 = _result(state, x, 0, h0, c_loc, c_prev, x0, xp)
-        r1 = _result(state, x, 1, h1, c_loc, c_prev, x0, xp)
-        r2 = _result(state, x, 2, h2, c_loc, c_prev, x0, xp)
-        r3 = _result(state, x, 3, h3, c_loc, c_prev, x0, xp)
-        r4 = _result(state, x, 4, h4, c_loc, c_prev, x0, xp)
-        r5 = _result(state, x, 5, h5, c_loc, c_prev, x0, xp)
-        for j in range(6):
-            state[xpp + j] = state[xp + j]
-            state[xp + j] = x[j]
-        out[0] = r0
-        out[1] = r1
-        out[2] = r2
-        out[3] = r3
-        out[4] = r4
-        out[5] = r5
-        c = 6
-    while c + 3 <= nch:
-        y10 = state[xp + c] - state[x0 + c]
-        y11 = state[xp + c + 1] - state[x0 + c + 1]
-        y12 = state[xp + c + 2] - state[x0 + c + 2]
-        y20 = state[xpp + c] - state[x0 + c]
-        y21 = state[xpp + c + 1] - state[x0 + c + 1]
-        y22 = state[xpp + c + 2] - state[x0 + c + 2]
-        o = vs + c * p
-        h0, h1, h2 = history3(
-            decay, a, b, view(state, o, p), view(state, o + p, p), view(state, o + 2 * p, p),
-            y20, y10, y21, y11, y22, y12,
-        )  # fmt: skip
-        r0 = c_loc * (x[c] - state[xp + c]) + c_prev * y10 - h0
-        r1 = c_loc * (x[c + 1] - state[xp + c + 1]) + c_prev * y11 - h1
-        r2 = c_loc * (x[c + 2] - state[xp + c + 2]) + c_prev * y12 - h2
-        for j in range(c, c + 3):
-            state[xpp + j] = state[xp + j]
-            state[xp + j] = x[j]
-        out[c] = r0
-        out[c + 1] = r1
-        out[c + 2] = r2
+    while c + 6 <= nch:
+        a0, b0 = _ys(state, c, x0, xp, xpp)
+        a1, b1 = _ys(state, c + 1, x0, xp, xpp)
+        a2, b2 = _ys(state, c + 2, x0, xp, xpp)
+        a3, b3 = _ys(state, c + 3, x0, xp, xpp)
+        a4, b4 = _ys(state, c + 4, x0, xp, xpp)
+        a5, b5 = _ys(state, c + 5, x0, xp, xpp)
+        h = lane_history(params, state, p, vs + c * p, (a0, b0, a1, b1, a2, b2, a3, b3, a4, b4, a5, b5))
+        for i in range(6):
+            _emit(state, x, out, c + i, h[i], c_loc, c_prev, x0, xp, xpp)
+        c += 6
+    if c + 3 <= nch:
+        a0, b0 = _ys(state, c, x0, xp, xpp)
+        a1, b1 = _ys(state, c + 1, x0, xp, xpp)
+        a2, b2 = _ys(state, c + 2, x0, xp, xpp)
+        h3 = lane_history(params, state, p, vs + c * p, (a0, b0, a1, b1, a2, b2))
+        for i in range(3):
+            _emit(state, x, out, c + i, h3[i], c_loc, c_prev, x0, xp, xpp)
         c += 3
     if c + 2 == nch:
-        y10 = state[xp + c] - state[x0 + c]
-        y11 = state[xp + c + 1] - state[x0 + c + 1]
-        y20 = state[xpp + c] - state[x0 + c]
-        y21 = state[xpp + c + 1] - state[x0 + c + 1]
-        o = vs + c * p
-        h0, h1 = history2(decay, a, b, view(state, o, p), view(state, o + p, p), y20, y10, y21, y11)
-        r0 = c_loc * (x[c] - state[xp + c]) + c_prev * y10 - h0
-        r1 = c_loc * (x[c + 1] - state[xp + c + 1]) + c_prev * y11 - h1
-        for j in range(c, c + 2):
-            state[xpp + j] = state[xp + j]
-            state[xp + j] = x[j]
-        out[c] = r0
-        out[c + 1] = r1
+        a0, b0 = _ys(state, c, x0, xp, xpp)
+        a1, b1 = _ys(state, c + 1, x0, xp, xpp)
+        h2 = lane_history(params, state, p, vs + c * p, (a0, b0, a1, b1))
+        _emit(state, x, out, c, h2[0], c_loc, c_prev, x0, xp, xpp)
+        _emit(state, x, out, c + 1, h2[1], c_loc, c_prev, x0, xp, xpp)
     elif c + 1 == nch:
-        y1 = state[xp + c] - state[x0 + c]
-        y2 = state[xpp + c] - state[x0 + c]
-        h = 0.0
-        if p > 0:
-            h = history(decay, a, b, view(state, vs + c * p, p), y2, y1)
-        r = c_loc * (x[c] - state[xp + c]) + c_prev * y1 - h
-        state[xpp + c] = state[xp + c]
-        state[xp + c] = x[c]
-        out[c] = r
+        a0, b0 = _ys(state, c, x0, xp, xpp)
+        h1 = lane_history(params, state, p, vs + c * p, (a0, b0))
+        _emit(state, x, out, c, h1[0], c_loc, c_prev, x0, xp, xpp)
 
 
 def _phi2(z: np.ndarray) -> np.ndarray:

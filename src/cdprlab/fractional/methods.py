@@ -5,7 +5,8 @@ a method's integer code is its position here. :class:`cdprlab.fractional.Caputo`
 (``controller.fractional_method``, ``controller.fractional_options``), docs/fractional.md's table
 (:func:`method_table`, checked by a test) and the benchmarks read it; there is no second list.
 
-``caputo_step(code, params, state, x, out)`` is generated from the registry (the template below, with each
+``caputo_step(code, params, state, x, out)`` (and ``caputo_step2``, the same for two operators in one call, which
+the FO-SMC and the FO-PID use) is generated from the registry (the template below, with each
 method's step imported under ``method_<code>``) by :func:`cdprlab.fractional.generated.generated_module`: a
 stable module name, one file per registry content in the loop cache, compiled once per process without numba's
 runtime and cached on disk, shared by every generated loop (docs/performance.md, "What is inlined").
@@ -47,34 +48,62 @@ from cdprlab.jit import NO_RUNTIME
 
 
 # Compiled once and called (not inlined into every generated loop, which cost most of the cold
-# compile); without numba's runtime, so the call does no reference counting on its arrays.
+# compile); without numba's runtime, so the call does no reference counting on its arrays. One body for
+# one or two operators (count = 1 or 2): a controller with two operators makes one call per step, and the
+# methods' code is compiled once, not once per entry point.
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def caputo_step(code, params, state, x, out):
-    """Write D^alpha x_n into out and advance state (x and out may be the same array for fast-l1)."""
-    nch = int(params[P_CH])
-    n = state[0]
-    hmax = params[P_HORIZON]
-    if hmax >= 0.0 and n > hmax:
-        raise ValueError("caputo_step: more steps than the operator's horizon")
-    if n == 0.0:
-        for j in range(int(params[P_PRIME])):
-            for c in range(nch):
-                state[1 + j * nch + c] = x[c]
+def caputo_steps(count, code1, p1, s1, x1, o1, code2, p2, s2, x2, o2):
+    """caputo_step on (code1, p1, s1, x1, o1), then, if count == 2, on (code2, p2, s2, x2, o2)."""
+    for k in range(count):
+        if k == 0:
+            code = code1
+            params = p1
+            state = s1
+            x = x1
+            out = o1
+        else:
+            code = code2
+            params = p2
+            state = s2
+            x = x2
+            out = o2
+        nch = int(params[P_CH])
+        n = state[0]
+        hmax = params[P_HORIZON]
+        if hmax >= 0.0 and n > hmax:
+            raise ValueError("caputo_step: more steps than the operator's horizon")
+        if n == 0.0:
+            for j in range(int(params[P_PRIME])):
+                for c in range(nch):
+                    state[1 + j * nch + c] = x[c]
+            if params[P_IDENT] != 0.0:
+                for c in range(nch):
+                    out[c] = x[c]
+            else:
+                for c in range(nch):
+                    out[c] = 0.0
+            state[0] = 1.0
+            continue
         if params[P_IDENT] != 0.0:
             for c in range(nch):
                 out[c] = x[c]
-        else:
-            for c in range(nch):
-                out[c] = 0.0
-        state[0] = 1.0
-        return
-    if params[P_IDENT] != 0.0:
-        for c in range(nch):
-            out[c] = x[c]
 BRANCHES
-    else:
-        raise ValueError("caputo_step: unknown method code")
-    state[0] = n + 1.0
+        else:
+            raise ValueError("caputo_step: unknown method code")
+        state[0] = n + 1.0
+
+
+# The two entry points are inlined into their callers (a call of caputo_steps, nothing else).
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def caputo_step(code, params, state, x, out):
+    """Write D^alpha x_n into out and advance state (x and out may be the same array for fast-l1)."""
+    caputo_steps(1, code, params, state, x, out, code, params, state, x, out)
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def caputo_step2(code1, p1, s1, x1, o1, code2, p2, s2, x2, o2):
+    """caputo_step on two operators in one call (the inputs of the second must not be outputs of the first)."""
+    caputo_steps(2, code1, p1, s1, x1, o1, code2, p2, s2, x2, o2)
 
 
 @njit(cache=True)
@@ -89,13 +118,14 @@ def _generated() -> Any:
     roles = tuple(f"method_{code}" for code in range(len(METHODS)))
     steps = {role: cls.step for role, cls in zip(roles, METHODS.values(), strict=True)}
     call = "(params, state, x, out, nch, int(n))"
-    branches = "\n".join(f"    elif code == {code}:\n        method_{code}{call}" for code in range(len(roles)))
+    branches = "\n".join(f"        elif code == {code}:\n            method_{code}{call}" for code in range(len(roles)))
     depends = ("cdprlab.fractional.method", "cdprlab.fractional.exponentials", "cdprlab.jit")
     return generated_module("cdprlab_caputo_dispatch", TEMPLATE.replace("BRANCHES", branches), steps, depends)
 
 
 _module = _generated()
 caputo_step = _module.caputo_step
+caputo_step2 = _module.caputo_step2
 caputo_run = _module.caputo_run
 
 
@@ -119,4 +149,13 @@ def method_table() -> str:
     return "\n".join(rows)
 
 
-__all__ = ["METHODS", "METHOD_CODES", "OptionError", "caputo_run", "caputo_step", "method_spec", "method_table"]
+__all__ = [
+    "METHODS",
+    "METHOD_CODES",
+    "OptionError",
+    "caputo_run",
+    "caputo_step",
+    "caputo_step2",
+    "method_spec",
+    "method_table",
+]
