@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from benchmarks.spatial_roles import _front, _step
-from cdprlab.control.base import matvec, model_output
+from cdprlab.control.base import gain_times, matvec, model_output
 from cdprlab.control.switching import switch
 from cdprlab.core.component import M_HEQ, M_MEQ
 from cdprlab.experiment import load_experiment
@@ -63,17 +63,18 @@ def _inlined(p1, s1, p2, s2, E, F, w1, w2):
 
 
 @njit(cache=False)
-def _rest(Lam, K, kind, width, model, E, Ed, Xdd, D1, D2, V, s, w2, w3):
-    """The FO-SMC step without its two operators (their outputs D1, D2 read from the recorded run)."""
+def _rest(Lam, K, dl, dk, kind, width, model, E, Ed, Xdd, D1, D2, V, s, w2, w3):
+    """The FO-SMC step without its two operators (their outputs D1, D2 precomputed); dl, dk the diagonal flags
+    (0.0: the full 6x6 row sums, as before the flags)."""
     n = E.shape[1]
     for k in range(E.shape[0]):
-        matvec(Lam, E[k], w2)
+        gain_times(Lam, dl, Ed[k], w2)
+        gain_times(Lam, dl, E[k], w2)
         for a in range(n):
             s[a] = D1[k, a] + w2[a]
-        matvec(Lam, Ed[k], w2)
         for a in range(n):
             w3[a] = switch(kind, s[a], width)
-        matvec(K, w3, w2)
+        gain_times(K, dk, w3, w2)
         for a in range(n):
             w3[a] = Xdd[k, a] + D2[k, a] + w2[a]
         model_output(model[M_MEQ], model[M_HEQ], w3, V[k])
@@ -120,7 +121,7 @@ def split(rounds: int = 15) -> dict[str, float]:
     for k in range(N):
         caputo_step(op1.code, op1.params, st1, E[k], D1[k])
         caputo_step(op2.code, op2.params, st2, F[k], D2[k])
-    kind, width = int(scalars[0]), float(scalars[1])
+    kind, width, dl, dk = int(scalars[0]), float(scalars[1]), float(scalars[2]), float(scalars[3])
     dt = exp.simulation.dt
     p1, p2 = op1.params, op2.params
     # every driver keeps its own operator states (past the first sample; the horizon is 10^8 steps)
@@ -136,8 +137,11 @@ def split(rounds: int = 15) -> dict[str, float]:
         "two caputo_step calls (dispatcher)": lambda: _dispatch(p1, sa[0], p2, sa[1], E, F, w1, w2),
         "one caputo_step2 call (dispatcher)": lambda: _dispatch2(p1, sb[0], p2, sb[1], E, F, w1, w2),
         "two fast_l1_step bodies inlined": lambda: _inlined(p1, sc[0], p2, sc[1], E, F, w1, w2),
-        "rest (gains, switching, model_output)": lambda: _rest(
-            Lam, K, kind, width, model, E, Ed, Xdd, D1, D2, V, s, w2, w3
+        "rest, diagonal gains per channel": lambda: _rest(
+            Lam, K, dl, dk, kind, width, model, E, Ed, Xdd, D1, D2, V, s, w2, w3
+        ),
+        "rest, gains as full 6x6 row sums": lambda: _rest(
+            Lam, K, 0.0, 0.0, kind, width, model, E, Ed, Xdd, D1, D2, V, s, w2, w3
         ),
         "three 6x6 gain matvecs": lambda: _matvecs(Lam, K, E, Ed, w2),
         "model_output (6x6 M_eq)": lambda: _output(model, Xdd, V),
