@@ -40,6 +40,7 @@ import numpy as np
 from numba import njit
 
 from cdprlab.jit import NO_RUNTIME
+from cdprlab.models.spatial import stack_matrix
 from cdprlab.tension import QP_OPTIMAL, null_basis, qp_project
 
 #: status codes of the kernels
@@ -439,10 +440,11 @@ def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
     are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
     problem, so its unique optimum (:func:`_warm_point`'s test, in other coordinates). The least-norm
     solution is tau_p = tau - Z (Z^T Z)^-1 Z^T tau (tau - tau_p is tau's null-space part).
-    F (n, n + 3) is scratch.
+    F (n, n + 3) is scratch (for n = 6 a stack array is used instead).
     """
-    if AT.shape[0] == 6:  # the spatial robot: the same arithmetic with constant trip counts
-        return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, 6)
+    if AT.shape[0] == 6:  # the spatial robot: the same arithmetic with constant trip counts, F on the stack
+        # (LLVM knows a stack array aliases no argument, so it keeps the rows in registers across the stores)
+        return _warm_vertex_n(AT, w, lo, hi, warm, stack_matrix(6, 9), tau, tau_p, 6)
     return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, AT.shape[0])
 
 
@@ -467,7 +469,9 @@ def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, P0, P1, w
     """
     if warm[0] == 2.0 and _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
         warm[3] = 2.0
-        return FEASIBLE, bound_violation(tau, lo, hi)
+        # bound_violation(tau, lo, hi) is exactly 0 here: two tensions equal their bounds (b - b = +0) and the
+        # vertex was accepted only with every other tension inside its exact bounds
+        return FEASIBLE, 0.0
     warm[3] = 0.0
     if wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p) == 0.0:
         warm[0] = 0.0
