@@ -2,11 +2,12 @@
 
 Each role's compiled step (the same functions the generated loop imports) is called on the states
 of a recorded run of the preset, in a compiled driver loop, and timed from Python (this thread's CPU
-time, minimum over the repeats, ns per call). Rows: reference + pose_error, nominal, control, allocate,
-one plant derivative (plant_rhs), plant_tensions, and the whole loop per control step with 1 and with 10
-plant sub-steps (CPU time of the loop call, fresh arrays per run). The role times are measured on the
-recorded trajectory replayed (the allocation meets the same active sets as in the run); they add up to
-less than the loop (the loop's own bookkeeping: metrics, recorder, tension monitor, RK4 stages).
+time, minimum over the repeats, ns per call). Rows: reference + pose_error, nominal, control, allocate
+(and its two parts: the wrench problem, and the warm vertex with the torques), one plant derivative (plant_rhs),
+plant_tensions, and the whole loop per control step with 1 and with 10 plant sub-steps (CPU time of the loop call,
+fresh arrays per run). The role times are measured on the recorded trajectory replayed (the allocation meets the same
+active sets as in the run); they add up to less than the loop (the loop's own bookkeeping: metrics, recorder,
+tension monitor, RK4 stages).
 CPU time rather than the wall clock because the machine is shared: a descheduled thread does not count.
 Run: ``python -m benchmarks.spatial_roles [--quick]`` (also part of ``python -m benchmarks``, beside
 benchmarks.spatial_loop). To compare with an older tree, run this file with that tree's ``src`` first on
@@ -67,6 +68,14 @@ def _allocate(nominal, allocate, X, Xd, model, alloc, V, u, T, events, counters,
 
 
 @njit(cache=False)
+def _wrench_part(nominal, wrench, X, Xd, model, alloc, V):
+    """nominal + the allocation's wrench problem alone (predicted tensions tau0 and the wrench of v)."""
+    for k in range(X.shape[0]):
+        nominal(X[k], Xd[k], model)
+        wrench(alloc, model, Xd[k], V[k])
+
+
+@njit(cache=False)
 def _plant(plant_rhs, plant_tensions, Y, U, w, plant, dy, tau, with_tensions):
     for k in range(Y.shape[0]):
         plant_rhs(Y[k], U[k], w, plant, dy)
@@ -117,6 +126,14 @@ def role_costs(repeats: int = 5) -> dict[str, float]:
     both = _best(lambda: _allocate(nominal, allocate, X, Xd, model, alloc, V, u, T, events, counters, True), repeats)
     counters[:] = 0.0
     out["allocate (r = 2)"] = max(both - out["nominal (J, dJ/dt, M_eq, h_eq)"], 0.0)
+    # the allocate role in two parts: its wrench problem (M_eq solve, tau0, J^T tau0) and the rest (the warm
+    # vertex's 6 x 9 elimination with pivoting and its KKT test in 99.9 % of the steps, the torques)
+    wrench = getattr(importlib.import_module(steps["allocate"].partition(":")[0]), "_wrench", None)
+    if wrench is not None:
+        part = _best(lambda: _wrench_part(nominal, wrench, X, Xd, model, alloc, V), repeats)
+        nominal_ns = out["nominal (J, dJ/dt, M_eq, h_eq)"]
+        out["allocate: wrench problem (M_eq solve, tau0, J^T tau0)"] = max(part - nominal_ns, 0.0)
+        out["allocate: the rest (warm vertex, torques)"] = max(both - part, 0.0)
     Y = np.ascontiguousarray(np.hstack([X, Xd]))
     U = np.ascontiguousarray(res.u)
     w = np.zeros(n)

@@ -40,7 +40,6 @@ import numpy as np
 from numba import njit
 
 from cdprlab.jit import NO_RUNTIME
-from cdprlab.models.spatial import stack_matrix
 from cdprlab.tension import QP_OPTIMAL, null_basis, qp_project
 
 #: status codes of the kernels
@@ -440,11 +439,10 @@ def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
     are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
     problem, so its unique optimum (:func:`_warm_point`'s test, in other coordinates). The least-norm
     solution is tau_p = tau - Z (Z^T Z)^-1 Z^T tau (tau - tau_p is tau's null-space part).
-    F (n, n + 3) is scratch (for n = 6 a stack array is used instead).
+    F (n, n + 3) is scratch.
     """
-    if AT.shape[0] == 6:  # the spatial robot: the same arithmetic with constant trip counts, F on the stack
-        # (LLVM knows a stack array aliases no argument, so it keeps the rows in registers across the stores)
-        return _warm_vertex_n(AT, w, lo, hi, warm, stack_matrix(6, 9), tau, tau_p, 6)
+    if AT.shape[0] == 6:  # the spatial robot: the same arithmetic with constant trip counts
+        return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, 6)
     return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, AT.shape[0])
 
 

@@ -149,7 +149,9 @@ def test_warm_started_r2_gives_the_cold_optimum_along_a_path():
         dw = np.array([60 * np.sin(3 * t), 60 * np.cos(3 * t), 0.0, 5.0 * np.sin(t), 0.0, 2.0])
         w = -robot.gravity_wrench(X) + dw
         guess = warm.warm.copy()
-        s1, _ = allocate_r2(AT, w, lo, hi, tol, warm.tau, *warm.qr(), warm.P0, warm.P1, warm.warm, warm.F)
+        s1, v1 = allocate_r2(AT, w, lo, hi, tol, warm.tau, *warm.qr(), warm.P0, warm.P1, warm.warm, warm.F)
+        # the violation it returns is the tensions' own (the warm vertex returns 0 without recomputing it)
+        assert v1 == max(float(np.max(lo - warm.tau)), float(np.max(warm.tau - hi)))
         cold.warm[:] = 0.0
         s2, _ = allocate_r2(AT, w, lo, hi, tol, cold.tau, *cold.qr(), cold.P0, cold.P1, cold.warm, cold.F)
         assert s1 == s2

@@ -37,19 +37,13 @@ from cdprlab.allocation import (
 from cdprlab.core.component import M_DYN, M_HEQ, M_J, M_JDOT, M_MEQ, Built
 from cdprlab.core.kernels import C_INFEASIBLE, INFEASIBLE, JIT, STOPPED_INFEASIBLE, event
 from cdprlab.models.spatial import (
-    ACT_COULOMB,
-    ACT_DAMPING,
-    ACT_INERTIA,
-    COULOMB_SCALE,
     NDOF,
     NOMINAL_ROWS,
     NSTATE,
-    RADIUS,
     SCRATCH_ROWS,
     cable_geometry,
     cable_tensions,
     cable_tensions_rows,
-    drum_tension,
     equivalent_bias,
     equivalent_mass,
     equivalent_model,
@@ -193,65 +187,17 @@ def _wrench(data, model, Xdot, v):
     m = J.shape[0]
     for a in range(n):
         rhs[a] = v[a] - heq[a]
-    radius = data[0][3]
     if n == NDOF:
         solve_spd6(Meq, rhs, xdd)  # the plant's 3x3 block solve: no square roots
-        _tensions_wrench6(Xdot, xdd, zero, J, Jdot, dyn, tau0, v, radius, wv)
-        return
-    solve_spd(Meq, rhs, xdd, Lw)
+    else:
+        solve_spd(Meq, rhs, xdd, Lw)
     cable_tensions(Xdot, xdd, zero, J, Jdot, dyn, tau0)
+    radius = data[0][3]
     for a in range(n):
         s = 0.0
         for i in range(m):
             s += J[i, a] * tau0[i]
         wv[a] = s - v[a] / radius
-
-
-@njit(**JIT)
-def _tensions_wrench6(Xdot, xdd, zero, J, Jdot, dyn, tau0, v, radius, wv):
-    """n = 6: :func:`cdprlab.models.spatial.cable_tensions` and wv = J^T tau0 - v / r in one pass over the rows of J.
-
-    Bit for bit the two loops of :func:`_wrench`'s general branch (every sum over a or over i in the same order),
-    with the trip count 6 a constant and J read once, row by row, instead of once more column by column.
-    """
-    r = dyn[RADIUS]
-    Im = dyn[ACT_INERTIA]
-    D = dyn[ACT_DAMPING]
-    Fc = dyn[ACT_COULOMB]
-    vs = dyn[COULOMB_SCALE]
-    x0, x1, x2, x3, x4, x5 = Xdot[0], Xdot[1], Xdot[2], Xdot[3], Xdot[4], Xdot[5]
-    a0, a1, a2, a3, a4, a5 = xdd[0], xdd[1], xdd[2], xdd[3], xdd[4], xdd[5]
-    s0 = s1 = s2 = s3 = s4 = s5 = 0.0
-    for i in range(J.shape[0]):
-        j0, j1, j2, j3, j4, j5 = J[i, 0], J[i, 1], J[i, 2], J[i, 3], J[i, 4], J[i, 5]
-        Ld = 0.0  # 0 + x (not x): the same signed zero as the general loop's sum
-        Ld += j0 * x0
-        Ld += j1 * x1
-        Ld += j2 * x2
-        Ld += j3 * x3
-        Ld += j4 * x4
-        Ld += j5 * x5
-        Ldd = 0.0
-        Ldd += j0 * a0 + Jdot[i, 0] * x0
-        Ldd += j1 * a1 + Jdot[i, 1] * x1
-        Ldd += j2 * a2 + Jdot[i, 2] * x2
-        Ldd += j3 * a3 + Jdot[i, 3] * x3
-        Ldd += j4 * a4 + Jdot[i, 4] * x4
-        Ldd += j5 * a5 + Jdot[i, 5] * x5
-        t = drum_tension(Ld, Ldd, zero[i], r, Im, D, Fc, vs)
-        tau0[i] = t
-        s0 += j0 * t
-        s1 += j1 * t
-        s2 += j2 * t
-        s3 += j3 * t
-        s4 += j4 * t
-        s5 += j5 * t
-    wv[0] = s0 - v[0] / radius
-    wv[1] = s1 - v[1] / radius
-    wv[2] = s2 - v[2] / radius
-    wv[3] = s3 - v[3] / radius
-    wv[4] = s4 - v[4] / radius
-    wv[5] = s5 - v[5] / radius
 
 
 @njit(**JIT)
