@@ -467,7 +467,9 @@ def allocate_r2(AT, w, lo, hi, tol, tau, H, V, beta, N, Rm, zc, tau_p, P0, P1, w
     """
     if warm[0] == 2.0 and _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
         warm[3] = 2.0
-        return FEASIBLE, bound_violation(tau, lo, hi)
+        # bound_violation(tau, lo, hi) is exactly 0 here: two tensions equal their bounds (b - b = +0) and the
+        # vertex was accepted only with every other tension inside its exact bounds
+        return FEASIBLE, 0.0
     warm[3] = 0.0
     if wrench_qr(AT, w, H, V, beta, N, Rm, zc, tau_p) == 0.0:
         warm[0] = 0.0
