@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
 from pathlib import Path
 from typing import Any
 
@@ -59,10 +60,14 @@ class Layout:
 @functools.cache
 def source_fingerprint(root: Path) -> str:
     """sha256 of the path and content of every ``.py`` file under ``root`` that mentions numba."""
+    files = []
+    for folder, subfolders, names in os.walk(root):
+        subfolders[:] = [name for name in subfolders if name != "__pycache__"]  # numba's cache files: thousands
+        files += [Path(folder, name) for name in names if name.endswith(".py")]
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
+    for path in sorted(files):
         text = path.read_bytes()
-        if "__pycache__" not in path.parts and b"numba" in text:
+        if b"numba" in text:
             digest.update(path.relative_to(root).as_posix().encode() + b"\0" + text + b"\0")
     return digest.hexdigest()
 
