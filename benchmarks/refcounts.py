@@ -3,7 +3,7 @@
 Counts the calls of numba's ``NRT_incref`` and ``NRT_decref`` (each an atomic operation)
 in the compiled loop with gdb breakpoints, for runs of 200 and 400 control steps of each
 preset, and prints the difference per step (so the counts of the set-up and of the Python
-calls cancel). docs/performance.md (round 5) says why they matter. Needs gdb (Debian package
+calls cancel). docs/performance-log.md says why they matter. Needs gdb (Debian package
 ``gdb``) and permission to attach to a child process; slow (a breakpoint hit costs ~20 us).
 """
 

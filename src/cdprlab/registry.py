@@ -3,7 +3,7 @@
 A registry maps a name to an object given as ``"module:attribute"``; listing its names, checking
 membership and writing the names into an error message import nothing, so ``cdprlab run`` of a planar
 experiment does not import (and decorate the compiled kernels of) the spatial and cable modules
-(docs/performance.md, "Start-up"). An entry may also be set to the object itself (tests do).
+(docs/performance-log.md, "Start-up"). An entry may also be set to the object itself (tests do).
 """
 
 from __future__ import annotations

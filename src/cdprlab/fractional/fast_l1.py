@@ -55,7 +55,7 @@ def lane_history(typingctx, params, state, p, vs, ys):
     multiply-add), and each channel's sum runs in four lanes, node k into lane k % 4 in node order, the last
     p % 4 nodes into lane 0, then (l0 + l1) + (l2 + l3): bit for bit the scalar recursion summed by
     ``cdprlab.fractional.method.sum_lanes``. Written as LLVM vector code (update and sum fused in one pass): it
-    measured ~0.7x the time of the scalar passes it replaced (docs/performance.md, section fo13). The bounds
+    measured ~0.7x the time of the scalar passes it replaced (docs/performance-log.md, section fo13). The bounds
     (``HDR + 3 p <= params.size``, ``vs + C p <= state.size``) are not checked, as a kernel's indexing is not.
     """
     if not (isinstance(ys, types.UniTuple) and ys.dtype == types.float64 and ys.count % 2 == 0):
