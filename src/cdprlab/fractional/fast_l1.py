@@ -54,8 +54,8 @@ def lane_history(typingctx, params, state, p, vs, ys):
     the C sums. Every lane does the scalar update's operations in its order ((decay V + a y2) + b y1, no fused
     multiply-add), and each channel's sum runs in four lanes, node k into lane k % 4 in node order, the last
     p % 4 nodes into lane 0, then (l0 + l1) + (l2 + l3): bit for bit the scalar recursion summed by
-    ``cdprlab.fractional.method.sum_lanes``. Written as LLVM vector code (update and sum fused in one pass): it
-    measured ~0.7x the time of the scalar passes it replaced (docs/performance-log.md, section fo13). The bounds
+    ``cdprlab.fractional.method.sum_lanes``. Written as LLVM vector code (update and sum fused in one pass), since
+    numba vectorised neither the fused loop nor the lanes (docs/performance-log.md, section fo13). The bounds
     (``HDR + 3 p <= params.size``, ``vs + C p <= state.size``) are not checked, as a kernel's indexing is not.
     """
     if not (isinstance(ys, types.UniTuple) and ys.dtype == types.float64 and ys.count % 2 == 0):
@@ -148,7 +148,7 @@ def _emit(state, x, out, j, h, c_loc, c_prev, x0, xp, xpp):
 
 
 # inline='always' (numba IR inlining into the dispatcher, compiled once per process and shared by every loop): a
-# call kept ~25 ns of reference counting on the array arguments per step.
+# call would reference-count its array arguments at every step.
 @njit(cache=True, inline="always")
 def fast_l1_step(params, state, x, out, nch, n):
     """D^alpha x_n by fast-L1 (n >= 1; x_{n-1}, x_{n-2} start as x_0, copied there at the first sample).

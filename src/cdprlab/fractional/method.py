@@ -141,7 +141,7 @@ def rgamma(x: float) -> float:
 # ----------------------------------------------------------------------------- kernels shared by the methods
 
 # The inner loops take views: LLVM vectorises them (separate arrays); indexing the whole
-# params / state arrays through offsets measured 2-3x slower (no vectorisation). The views
+# params / state arrays through offsets does not vectorise (docs/performance-log.md). The views
 # are made by `view`, not by slicing: a numba slice increments and decrements the parent's
 # reference count, which numba's pruning does not remove here (docs/performance.md).
 
