@@ -20,15 +20,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from benchmarks.spatial_roles import _front, _step
+from benchmarks.spatial_roles import _front, _step, recorded_run
 from cdprlab.control.base import gain_times, matvec, model_output
 from cdprlab.control.switching import switch
 from cdprlab.core.component import M_HEQ, M_MEQ
-from cdprlab.experiment import load_experiment
 from cdprlab.fractional import caputo_step
 from cdprlab.fractional.fast_l1 import fast_l1_step
 from cdprlab.fractional.methods import caputo_step2
-from cdprlab.simulation import build_run, simulate
 
 
 @njit(cache=False)
@@ -96,13 +94,7 @@ def _output(model, Xdd, V):
 
 def split(rounds: int = 15) -> dict[str, float]:
     """{part: ns per control step (min over rounds)} on the recorded errors of ipanema3-helix."""
-    exp = load_experiment("ipanema3-helix")
-    res = simulate(exp)
-    run = build_run(exp)
-    c = run.components
-    steps: dict[str, str] = {}
-    for built in c.values():
-        steps.update(built.steps)
+    exp, res, c, steps = recorded_run()
     ctrl, model = c["controller"].data, c["nominal"].data
     scalars, Lam, K = ctrl[0], ctrl[1], ctrl[2]
     op1, op2 = c["controller"].info["operators"]

@@ -93,15 +93,20 @@ def _best(f, repeats: int) -> float:
     return best
 
 
-def role_costs(repeats: int = 5) -> dict[str, float]:
-    """{role: ns per call (min over repeats)} on the recorded states of ipanema3-helix (1 sub-step)."""
-    exp = load_experiment("ipanema3-helix")
+def recorded_run(preset: str = "ipanema3-helix") -> tuple[Any, Any, dict[str, Any], dict[str, str]]:
+    """(experiment, its recorded Result, the built components by role group, every role's step "module:function")."""
+    exp = load_experiment(preset)
     res = simulate(exp)
-    run = build_run(exp)
-    c = run.components
+    c = build_run(exp).components
     steps: dict[str, str] = {}
     for built in c.values():
         steps.update(built.steps)
+    return exp, res, c, steps
+
+
+def role_costs(repeats: int = 5) -> dict[str, float]:
+    """{role: ns per call (min over repeats)} on the recorded states of ipanema3-helix (1 sub-step)."""
+    exp, res, c, steps = recorded_run()
     T = np.ascontiguousarray(res.t)
     X = np.ascontiguousarray(res.X)
     Xd = np.ascontiguousarray(res.Xdot)
