@@ -125,25 +125,48 @@ def test_exponentials_cached_on_disk_equal_a_fresh_build(tmp_path, monkeypatch):
 # ---------------------------------------------------------------- the multi-channel passes (channels grouped)
 
 
-def _numpy_fast_l1(x: np.ndarray, alpha: float, dt: float) -> np.ndarray:
-    """The fast-L1 recursion in plain NumPy, one channel at a time, each history summed in the documented four
-    lanes (node k to lane k % 4, the tail to lane 0, each lane in order via cumsum; then (l0 + l1) + (l2 + l3))."""
-    from cdprlab.fractional.fast_l1 import fast_l1_coefficients
+def _lanes(v: np.ndarray) -> float:
+    """The documented four-lane sum: node k to lane k % 4, the tail to lane 0, each lane in order, then
+    (l0 + l1) + (l2 + l3)."""
+    m = v.size // 4
+    lanes = [np.concatenate([v[0 : 4 * m : 4], v[4 * m :]])] + [v[j : 4 * m : 4] for j in (1, 2, 3)]
+    s = [float(np.cumsum(seq)[-1]) if seq.size else 0.0 for seq in lanes]
+    return (s[0] + s[1]) + (s[2] + s[3])
 
-    c_loc, c_prev, d, a, b = fast_l1_coefficients(alpha, dt, DEFAULT_HORIZON, 1e-10)
-    p = d.size
-    m = p // 4
+
+def _numpy_fast_l1(x: np.ndarray, alpha: float, dt: float) -> np.ndarray:
+    """The kept W form of the fast-L1 recursion in plain NumPy, one channel at a time, from the operator's own
+    params (decay, A', c1 after the header), each history summed in the documented four lanes."""
+    from cdprlab.fractional import Caputo
+    from cdprlab.fractional.method import HDR, P_C0, P_C1, P_SIZE
+
+    params = Caputo(alpha, dt, horizon=DEFAULT_HORIZON).params
+    p = int(params[P_SIZE])
+    c_loc, c1 = params[P_C0], params[P_C1]
+    d, a = params[HDR : HDR + p], params[HDR + p : HDR + 2 * p]
     out = np.zeros_like(x)
     for ch in range(x.shape[1]):
         y = x[:, ch] - x[0, ch]
-        v = np.zeros(p)
+        w = np.zeros(p)
         for n in range(1, x.shape[0]):
-            y2 = y[n - 2] if n >= 2 else 0.0
-            v = d * v + a * y2 + b * y[n - 1]
-            lanes = [np.concatenate([v[0 : 4 * m : 4], v[4 * m :]])] + [v[j : 4 * m : 4] for j in (1, 2, 3)]
-            s = [float(np.cumsum(seq)[-1]) if seq.size else 0.0 for seq in lanes]
-            h = (s[0] + s[1]) + (s[2] + s[3])
-            out[n, ch] = c_loc * (x[n, ch] - x[n - 1, ch]) + c_prev * y[n - 1] - h
+            w = d * w + a * (y[n - 2] if n >= 2 else 0.0)
+            out[n, ch] = c_loc * (x[n, ch] - x[n - 1, ch]) + c1 * y[n - 1] - _lanes(w)
+    return out
+
+
+def _numpy_fast_l1_v_form(x: np.ndarray, alpha: float, dt: float) -> np.ndarray:
+    """The textbook form of the same recursion (Jiang et al. 2017): V <- e^-sigma V + A y_{n-2} + B y_{n-1},
+    D_n = c_loc (x_n - x_{n-1}) + c_prev y_{n-1} - sum V, from the coefficients before the W substitution."""
+    from cdprlab.fractional.fast_l1 import fast_l1_coefficients
+
+    c_loc, c_prev, d, a, b = fast_l1_coefficients(alpha, dt, DEFAULT_HORIZON, 1e-10)
+    out = np.zeros_like(x)
+    for ch in range(x.shape[1]):
+        y = x[:, ch] - x[0, ch]
+        v = np.zeros(d.size)
+        for n in range(1, x.shape[0]):
+            v = d * v + a * (y[n - 2] if n >= 2 else 0.0) + b * y[n - 1]
+            out[n, ch] = c_loc * (x[n, ch] - x[n - 1, ch]) + c_prev * y[n - 1] - float(np.sum(v))
     return out
 
 
@@ -155,6 +178,22 @@ def test_fast_l1_step_is_the_numpy_recursion_bit_for_bit(channels):
         got = caputo(x, alpha, 1e-3)
         want = _numpy_fast_l1(x, alpha, 1e-3)
         assert np.array_equal(got, want), np.max(np.abs(got - want))
+
+
+@pytest.mark.parametrize("alpha", [0.05, 0.2, 0.5, 0.8, 0.95])
+def test_the_kept_w_form_is_the_v_form_up_to_rounding(alpha):
+    """W = V - B y_{n-1} is an exact substitution: the operator equals the textbook V recursion to rounding (a few
+    ulps of the history's size, which is at most c_prev max|y|), over 3000 steps of a rough signal."""
+    rng = np.random.default_rng(11)
+    x = np.cumsum(rng.normal(size=(3000, 2)), axis=0) * 1e-2
+    got = caputo(x, alpha, 1e-3)
+    want = _numpy_fast_l1_v_form(x, alpha, 1e-3)
+    from cdprlab.fractional.fast_l1 import fast_l1_coefficients
+
+    c_prev = fast_l1_coefficients(alpha, 1e-3, DEFAULT_HORIZON, 1e-10)[1]
+    scale = c_prev * np.max(np.abs(x - x[0]))
+    err = np.max(np.abs(got - want)) / scale
+    assert 0.0 < err < 1e-13, err  # not bit for bit (another rounding), and within rounding
 
 
 @pytest.mark.parametrize("channels", list(range(1, 14)))
@@ -195,41 +234,40 @@ def test_lane_history_is_the_scalar_update_and_four_lane_sum(p):
     from cdprlab.fractional.method import HDR
 
     @njit
-    def one(params, state, p, vs, y2, y1):
-        return lane_history(params, state, p, vs, (y2, y1))
+    def one(params, state, p, vs, y):
+        return lane_history(params, state, p, vs, (y[0],))
 
     @njit
     def two(params, state, p, vs, y):
-        return lane_history(params, state, p, vs, (y[0], y[1], y[2], y[3]))
+        return lane_history(params, state, p, vs, (y[0], y[1]))
 
     @njit
     def three(params, state, p, vs, y):
-        return lane_history(params, state, p, vs, (y[0], y[1], y[2], y[3], y[4], y[5]))
+        return lane_history(params, state, p, vs, (y[0], y[1], y[2]))
 
     @njit
     def six(params, state, p, vs, y):
-        ys = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11])
-        return lane_history(params, state, p, vs, ys)
+        return lane_history(params, state, p, vs, (y[0], y[1], y[2], y[3], y[4], y[5]))
 
     rng = np.random.default_rng(p)
-    params = np.concatenate([rng.normal(size=HDR), rng.uniform(0.0, 1.0, p), rng.normal(size=2 * p)])
-    d, a, b = params[HDR : HDR + p], params[HDR + p : HDR + 2 * p], params[HDR + 2 * p :]
+    params = np.concatenate([rng.normal(size=HDR), rng.uniform(0.0, 1.0, p), rng.normal(size=p), [np.nan]])
+    d, a = params[HDR : HDR + p], params[HDR + p : HDR + 2 * p]
     m = p // 4
-    for ch, f in ((1, None), (2, two), (3, three), (6, six)):
+    for ch, f in ((1, one), (2, two), (3, three), (6, six)):
         vs = 5
         state = rng.normal(size=vs + ch * p + 3)
-        y = rng.normal(size=2 * ch)
+        y = rng.normal(size=ch)
         want_state = state.copy()
         want = []
         for c in range(ch):
             v = want_state[vs + c * p : vs + (c + 1) * p]
-            v[:] = d * v + a * y[2 * c] + b * y[2 * c + 1]
+            v[:] = d * v + a * y[c]
             lanes = [np.concatenate([v[0 : 4 * m : 4], v[4 * m :]])] + [v[j : 4 * m : 4] for j in (1, 2, 3)]
             s = [0.0, 0.0, 0.0, 0.0]
             for j, seq in enumerate(lanes):
                 for value in seq:  # in order, one addition at a time
                     s[j] += value
             want.append((s[0] + s[1]) + (s[2] + s[3]))
-        got = one(params, state, p, vs, y[0], y[1]) if f is None else f(params, state, p, vs, y)
+        got = f(params, state, p, vs, y)
         assert np.array_equal(np.array(got), np.array(want)), (ch, got, want)
         assert np.array_equal(state, want_state), ch  # the states updated, nothing outside them touched

@@ -8,21 +8,29 @@ linear) integrated by parts on the history ``[0, t_{n-1}]`` is exactly
 
 ``c_loc = dt^-alpha / Gamma(2-alpha)``, ``c_prev = dt^-alpha / Gamma(1-alpha)``. The kernel on
 ``[dt, horizon dt]`` is replaced by the sum of exponentials of :mod:`cdprlab.fractional.exponentials`
-(relative error ``<= tol``); each exponential keeps one state per channel, updated by
+(relative error ``<= tol``); each exponential's part of the history is
 ``V <- e^-sigma V + A y_{n-2} + B y_{n-1}`` (the exact integral of the piecewise-linear y against the
-exponential over the newest history interval). Since the kernel error is relative and the integrand is
+exponential over the newest history interval). The state kept is ``W = V - B y_{n-1}``, which obeys
+``W <- e^-sigma W + (A + e^-sigma B) y_{n-2}`` (substitute ``V``): one product fewer per node and channel, and
+the newest interval's ``sum(B) y_{n-1}`` moves into the constant ``c1 = c_prev - sum(B)``:
+
+    D_n = c_loc (x_n - x_{n-1}) + c1 y_{n-1} - sum_k W_k.
+
+The same numbers as the ``V`` form up to rounding. Since the kernel error is relative and the integrand is
 ``y``, the difference to L1 is bounded by
 
     |fast_n - l1_n| <= tol * S_n,   S_n = dt^-alpha / Gamma(1-alpha) * max_{k<n} |x_k - x_0|
 
 (times ``1 - n^-alpha <= 1``), plus rounding. This is the documented tolerance.
 
-params data: ``decay[P], A[P], B[P]``; state after x_0: ``x_{n-1}[ch], x_{n-2}[ch], V[ch][P]``.
+params data: ``decay[P], A'[P]`` (``A' = A + decay B``), ``c1`` in the header; state after x_0:
+``x_{n-1}[ch], x_{n-2}[ch], W[ch][P]``.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -47,25 +55,25 @@ from cdprlab.fractional.method import (
 
 @intrinsic
 def lane_history(typingctx, params, state, p, vs, ys):
-    """V <- decay V + a y2 + b y1 and sum(V) for C channels in one pass over the nodes, in 4-wide vectors.
+    """W <- decay W + a y2 and sum(W) for C channels in one pass over the nodes, in 4-wide vectors.
 
-    ``params`` holds decay, a, b (each of length ``p``) from ``HDR``; the channels' states are
-    ``state[vs + c p : vs + (c + 1) p]``; ``ys`` is the tuple ``(y2_0, y1_0, ..., y2_{C-1}, y1_{C-1})``. Returns
-    the C sums. Every lane does the scalar update's operations in its order ((decay V + a y2) + b y1, no fused
-    multiply-add), and each channel's sum runs in four lanes, node k into lane k % 4 in node order, the last
-    p % 4 nodes into lane 0, then (l0 + l1) + (l2 + l3): bit for bit the scalar recursion summed by
-    ``cdprlab.fractional.method.sum_lanes``. Written as LLVM vector code (update and sum fused in one pass), since
-    numba vectorised neither the fused loop nor the lanes (docs/performance-log.md, section fo13). The bounds
-    (``HDR + 3 p <= params.size``, ``vs + C p <= state.size``) are not checked, as a kernel's indexing is not.
+    ``params`` holds decay, a (each of length ``p``) from ``HDR``; the channels' states are
+    ``state[vs + c p : vs + (c + 1) p]``; ``ys`` is the tuple ``(y2_0, ..., y2_{C-1})``. Returns the C sums. Every
+    lane does the scalar update's operations in its order (decay W + a y2, no fused multiply-add), and each
+    channel's sum runs in four lanes, node k into lane k % 4 in node order, the last p % 4 nodes into lane 0, then
+    (l0 + l1) + (l2 + l3): bit for bit the scalar recursion summed by ``cdprlab.fractional.method.sum_lanes``.
+    Written as LLVM vector code (update and sum fused in one pass), since numba vectorised neither the fused loop
+    nor the lanes (docs/performance-log.md, section fo13). The bounds (``HDR + 2 p <= params.size``,
+    ``vs + C p <= state.size``) are not checked, as a kernel's indexing is not.
     """
-    if not (isinstance(ys, types.UniTuple) and ys.dtype == types.float64 and ys.count % 2 == 0):
+    if not (isinstance(ys, types.UniTuple) and ys.dtype == types.float64 and ys.count >= 1):
         return None
     if not (isinstance(p, types.Integer) and isinstance(vs, types.Integer)):
         return None
     for arr in (params, state):
         if not (isinstance(arr, types.Array) and arr.ndim == 1 and arr.layout == "C" and arr.dtype == types.float64):
             return None
-    ch = ys.count // 2
+    ch = ys.count
     signature = types.UniTuple(types.float64, ch)(params, state, p, vs, ys)
 
     def codegen(context, builder, sig, args):
@@ -77,10 +85,9 @@ def lane_history(typingctx, params, state, p, vs, ys):
         sa = context.make_array(sig.args[1])(context, builder, args[1])
         size = context.cast(builder, args[2], sig.args[2], types.intp)
         start = context.cast(builder, args[3], sig.args[3], types.intp)
-        yv = cgutils.unpack_tuple(builder, args[4], 2 * ch)
+        yv = cgutils.unpack_tuple(builder, args[4], ch)
         dptr = builder.gep(pa.data, [ir.Constant(intp, HDR)])
         aptr = builder.gep(dptr, [size])
-        bptr = builder.gep(aptr, [size])
         vptrs = [builder.gep(sa.data, [builder.add(start, builder.mul(size, ir.Constant(intp, c)))]) for c in range(ch)]
 
         def splat(x):
@@ -89,19 +96,16 @@ def lane_history(typingctx, params, state, p, vs, ys):
                 out = builder.insert_element(out, x, ir.Constant(i32, i))
             return out
 
-        y2 = [splat(yv[2 * c]) for c in range(ch)]
-        y1 = [splat(yv[2 * c + 1]) for c in range(ch)]
+        y2 = [splat(y) for y in yv]
         accs = [cgutils.alloca_once_value(builder, ir.Constant(vec, [0.0] * 4)) for _ in range(ch)]
         blocks = builder.udiv(size, ir.Constant(intp, 4))
         with cgutils.for_range(builder, blocks, intp=intp) as loop:
             off = builder.mul(loop.index, ir.Constant(intp, 4))
             dk = builder.load(builder.bitcast(builder.gep(dptr, [off]), vptr), align=8)
             ak = builder.load(builder.bitcast(builder.gep(aptr, [off]), vptr), align=8)
-            bk = builder.load(builder.bitcast(builder.gep(bptr, [off]), vptr), align=8)
             for c in range(ch):
                 ptr = builder.bitcast(builder.gep(vptrs[c], [off]), vptr)
-                v = builder.load(ptr, align=8)
-                v = builder.fadd(builder.fadd(builder.fmul(dk, v), builder.fmul(ak, y2[c])), builder.fmul(bk, y1[c]))
+                v = builder.fadd(builder.fmul(dk, builder.load(ptr, align=8)), builder.fmul(ak, y2[c]))
                 builder.store(v, ptr, align=8)
                 builder.store(builder.fadd(builder.load(accs[c]), v), accs[c])
         lane0 = [
@@ -113,13 +117,9 @@ def lane_history(typingctx, params, state, p, vs, ys):
             k = loop.index
             dk = builder.load(builder.gep(dptr, [k]))
             ak = builder.load(builder.gep(aptr, [k]))
-            bk = builder.load(builder.gep(bptr, [k]))
             for c in range(ch):
                 ptr = builder.gep(vptrs[c], [k])
-                v = builder.load(ptr)
-                v = builder.fadd(
-                    builder.fadd(builder.fmul(dk, v), builder.fmul(ak, yv[2 * c])), builder.fmul(bk, yv[2 * c + 1])
-                )
+                v = builder.fadd(builder.fmul(dk, builder.load(ptr)), builder.fmul(ak, yv[c]))
                 builder.store(v, ptr)
                 builder.store(builder.fadd(builder.load(lane0[c]), v), lane0[c])
         sums = []
@@ -133,15 +133,15 @@ def lane_history(typingctx, params, state, p, vs, ys):
 
 
 @njit(cache=True, inline="always")
-def _ys(state, c, x0, xp, xpp):
-    """(y_{n-2}, y_{n-1}) of channel c (y = x - x_0)."""
-    return state[xpp + c] - state[x0 + c], state[xp + c] - state[x0 + c]
+def _y2(state, c, x0, xpp):
+    """y_{n-2} of channel c (y = x - x_0)."""
+    return state[xpp + c] - state[x0 + c]
 
 
 @njit(cache=True, inline="always")
-def _emit(state, x, out, j, h, c_loc, c_prev, x0, xp, xpp):
-    """out_j = c_loc (x_n - x_{n-1}) + c_prev y_{n-1} - h, then x_{n-1} -> x_{n-2}, x_n -> x_{n-1} (x may be out)."""
-    r = c_loc * (x[j] - state[xp + j]) + c_prev * (state[xp + j] - state[x0 + j]) - h
+def _emit(state, x, out, j, h, c_loc, c1, x0, xp, xpp):
+    """out_j = c_loc (x_n - x_{n-1}) + c1 y_{n-1} - h, then x_{n-1} -> x_{n-2}, x_n -> x_{n-1} (x may be out)."""
+    r = c_loc * (x[j] - state[xp + j]) + c1 * (state[xp + j] - state[x0 + j]) - h
     state[xpp + j] = state[xp + j]
     state[xp + j] = x[j]
     out[j] = r
@@ -160,41 +160,48 @@ def fast_l1_step(params, state, x, out, nch, n):
     """
     p = int(params[P_SIZE])
     c_loc = params[P_C0]
-    c_prev = params[P_C1]
+    c1 = params[P_C1]
     x0 = 1
     xp = 1 + nch
     xpp = 1 + 2 * nch
     vs = 1 + 3 * nch
     c = 0
     while c + 6 <= nch:
-        a0, b0 = _ys(state, c, x0, xp, xpp)
-        a1, b1 = _ys(state, c + 1, x0, xp, xpp)
-        a2, b2 = _ys(state, c + 2, x0, xp, xpp)
-        a3, b3 = _ys(state, c + 3, x0, xp, xpp)
-        a4, b4 = _ys(state, c + 4, x0, xp, xpp)
-        a5, b5 = _ys(state, c + 5, x0, xp, xpp)
-        h = lane_history(params, state, p, vs + c * p, (a0, b0, a1, b1, a2, b2, a3, b3, a4, b4, a5, b5))
+        h = lane_history(
+            params,
+            state,
+            p,
+            vs + c * p,
+            (
+                _y2(state, c, x0, xpp),
+                _y2(state, c + 1, x0, xpp),
+                _y2(state, c + 2, x0, xpp),
+                _y2(state, c + 3, x0, xpp),
+                _y2(state, c + 4, x0, xpp),
+                _y2(state, c + 5, x0, xpp),
+            ),
+        )
         for i in range(6):
-            _emit(state, x, out, c + i, h[i], c_loc, c_prev, x0, xp, xpp)
+            _emit(state, x, out, c + i, h[i], c_loc, c1, x0, xp, xpp)
         c += 6
     if c + 3 <= nch:
-        a0, b0 = _ys(state, c, x0, xp, xpp)
-        a1, b1 = _ys(state, c + 1, x0, xp, xpp)
-        a2, b2 = _ys(state, c + 2, x0, xp, xpp)
-        h3 = lane_history(params, state, p, vs + c * p, (a0, b0, a1, b1, a2, b2))
+        h3 = lane_history(
+            params,
+            state,
+            p,
+            vs + c * p,
+            (_y2(state, c, x0, xpp), _y2(state, c + 1, x0, xpp), _y2(state, c + 2, x0, xpp)),
+        )
         for i in range(3):
-            _emit(state, x, out, c + i, h3[i], c_loc, c_prev, x0, xp, xpp)
+            _emit(state, x, out, c + i, h3[i], c_loc, c1, x0, xp, xpp)
         c += 3
     if c + 2 == nch:
-        a0, b0 = _ys(state, c, x0, xp, xpp)
-        a1, b1 = _ys(state, c + 1, x0, xp, xpp)
-        h2 = lane_history(params, state, p, vs + c * p, (a0, b0, a1, b1))
-        _emit(state, x, out, c, h2[0], c_loc, c_prev, x0, xp, xpp)
-        _emit(state, x, out, c + 1, h2[1], c_loc, c_prev, x0, xp, xpp)
+        h2 = lane_history(params, state, p, vs + c * p, (_y2(state, c, x0, xpp), _y2(state, c + 1, x0, xpp)))
+        _emit(state, x, out, c, h2[0], c_loc, c1, x0, xp, xpp)
+        _emit(state, x, out, c + 1, h2[1], c_loc, c1, x0, xp, xpp)
     elif c + 1 == nch:
-        a0, b0 = _ys(state, c, x0, xp, xpp)
-        h1 = lane_history(params, state, p, vs + c * p, (a0, b0))
-        _emit(state, x, out, c, h1[0], c_loc, c_prev, x0, xp, xpp)
+        h1 = lane_history(params, state, p, vs + c * p, (_y2(state, c, x0, xpp),))
+        _emit(state, x, out, c, h1[0], c_loc, c1, x0, xp, xpp)
 
 
 def _phi2(z: np.ndarray) -> np.ndarray:
@@ -278,6 +285,7 @@ class FastL1(CaputoMethod):
         hz = DEFAULT_HORIZON if horizon is None else horizon
         c_loc, c_prev, decay, aa, bb = fast_l1_coefficients(alpha, dt, hz, self.tol)
         p = decay.size
-        head = self.header(alpha, dt, channels, hz, p, c_loc, c_prev)
-        params = np.concatenate([head, decay, aa, bb])
+        # the W form of the history (module docstring): A' = A + decay B, c1 = c_prev - sum(B)
+        head = self.header(alpha, dt, channels, hz, p, c_loc, c_prev - math.fsum(bb))
+        params = np.concatenate([head, decay, aa + decay * bb])
         return MethodArrays(params, np.zeros(1 + 3 * channels + channels * p), p, hz)
