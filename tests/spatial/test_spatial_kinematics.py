@@ -131,3 +131,32 @@ def test_slerp_is_constant_angular_velocity_between_the_ends():
         for s in (0.25, 0.5, 0.8):
             Rs = sp.quaternion_to_matrix(sp.slerp(q0, q1, s))
             np.testing.assert_allclose(sp.rotation_log(Rs @ R0.T), s * total, atol=1e-10)
+
+
+def test_rotation_vector_against_mpmath_on_both_sides_of_its_series():
+    """The rotation vector of a unit quaternion, 2 atan2(|q_v|, w) q_v / |q_v|, against 50-digit mpmath: the series
+    branch (t = |q_v| / w < 0.03) and atan2 above it agree to a few ulps, also right at the switch and at 0."""
+    import mpmath
+
+    mpmath.mp.dps = 50
+    rng = np.random.default_rng(12)
+    t_switch = 0.03
+    angles = [0.0, 1e-300, 1e-12, 1e-6, 1e-3, 0.01, 0.05, 2 * np.arctan(t_switch) * (1 - 1e-15)]
+    angles += [2 * np.arctan(t_switch) * (1 + 1e-15), 0.1, 1.0, 3.0]
+    worst = 0.0
+    for angle in angles:
+        for _ in range(20):
+            axis = rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            q = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+            q *= rng.choice([-1.0, 1.0])  # q and -q: the same rotation
+            got = sp.quaternion_log(q)
+            w, x, y, z = (mpmath.mpf(float(c)) for c in q)
+            if w < 0:
+                w, x, y, z = -w, -x, -y, -z
+            s = mpmath.sqrt(x * x + y * y + z * z)
+            k = 2 * mpmath.atan2(s, w) / s if s > 0 else 2 / w
+            want = np.array([float(k * x), float(k * y), float(k * z)])
+            err = np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300)
+            worst = max(worst, err)
+    assert worst < 2e-15, worst

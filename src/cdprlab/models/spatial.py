@@ -131,26 +131,33 @@ def matrix_to_quat(R, q):
             q[k] = -q[k]
 
 
-@njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def quat_log(q, v):
-    """Rotation vector (axis times angle in [0, pi], rad) of the unit quaternion q; v has shape (3,).
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def rotation_vector(w, x, y, z):
+    """The rotation vector (axis times angle in [0, pi], rad) of the unit quaternion (w, x, y, z): (v0, v1, v2).
 
-    theta = 2 atan2(|q_v|, |q_w|) with the sign of q_w folded in, and 2 atan2(s, w) / s by its
-    series below s = 1e-6 (relative error < 1e-13), so it is smooth at 0 and exact up to pi.
+    theta = 2 atan2(|q_v|, |q_w|) with the sign of q_w folded in, so the vector is (2 atan(t) / t) q_v / w with
+    t = |q_v| / w. Below t = 0.03 (angles under 3.4 degrees, where a controller's error lives) 2 atan(t) / t is
+    its series to t^10 (the first term left out, t^12 / 13, is under 1e-19) with no square root or arctangent;
+    above it, atan2. Smooth at 0 and exact up to pi.
     """
-    w = q[0]
-    x, y, z = q[1], q[2], q[3]
     if w < 0.0:  # q and -q are the same rotation; take the one with angle <= pi
         w, x, y, z = -w, -x, -y, -z
-    s = np.sqrt(x * x + y * y + z * z)
-    if s < 1e-6:
-        # 2 atan(s / w) / s = (2 / w) (1 - s^2 / (3 w^2) + ...); w ~ 1 here
-        k = (2.0 / w) * (1.0 - s * s / (3.0 * w * w))
+    ss = x * x + y * y + z * z
+    if ss < 9e-4 * (w * w):
+        inv_w = 1.0 / w
+        t2 = ss * (inv_w * inv_w)
+        k = (2.0 * inv_w) * (1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 / 11.0)))))
     else:
-        k = 2.0 * np.arctan2(s, w) / s
-    v[0] = k * x
-    v[1] = k * y
-    v[2] = k * z
+        sn = np.sqrt(ss)
+        k = 2.0 * np.arctan2(sn, w) / sn
+    return k * x, k * y, k * z
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def quat_log(q, v):
+    """Rotation vector (axis times angle in [0, pi], rad) of the unit quaternion q; v has shape (3,)
+    (:func:`rotation_vector`)."""
+    v[0], v[1], v[2] = rotation_vector(q[0], q[1], q[2], q[3])
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -608,17 +615,19 @@ def solve_spd6(A, b, x):
     return min(detA, detS)
 
 
-@njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _assemble_system(
-    r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, wext, r, k,
-    s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
-    f0, f1, f2, f3, f4, f5,
-):  # fmt: skip
-    """The 27 scalars (A, B, C, e) of M_eq = [[A, B], [B^T, C]] and e = J^T u - h_eq from R (row-major), omega and
-    the cable sums: s_ab = sum_i g_a g_b and f_a = sum_i g_a (qbias_i - u_i), g = -J_i = [u_i; (R b_i) x u_i]
-    (:func:`plant_rhs`, :func:`equivalent_model`); the rigid body's terms (:func:`rigid_body`) in closed form.
-    k = I_m / r.
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _assemble_system(rot, dyn, wext, sums):
+    """The 27 scalars (A, B, C, e) of M_eq = [[A, B], [B^T, C]] and e = J^T u - h_eq from ``rot`` = (R row-major,
+    omega, r, I_m / r) of :func:`_cable_rows` and ``sums`` = the cable sums of :func:`_cable_sums`: s_ab =
+    sum_i g_a g_b and f_a = sum_i g_a (qbias_i - u_i), g = -J_i = [u_i; (R b_i) x u_i] (:func:`plant_rhs`,
+    :func:`equivalent_model`); the rigid body's terms (:func:`rigid_body`) in closed form. Tuples in, so numba
+    inlines it (its inliner takes no call of 43 separate arguments).
     """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k = rot
+    (
+        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
+        f0, f1, f2, f3, f4, f5,
+    ) = sums  # fmt: skip
     # rigid body (rigid_body): r_c = R c, I_G,w = R I_G R^T, centripetal, gyroscopic and gravity terms
     mass = dyn[MASS]
     ccx, ccy, ccz = dyn[COM], dyn[COM + 1], dyn[COM + 2]
@@ -871,25 +880,17 @@ def _cable_sums(W, u, m):
 def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
     """:func:`plant_rhs` with its per-cable scratch W (>= (SCRATCH_ROWS, m)): the cables in structure-of-arrays
     form, one pass with no reduction (vectorised when W is on the stack), then the sums in cable order."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k = _cable_rows(y, y[7:13], geomT, dyn, W, False)
+    rot = _cable_rows(y, y[7:13], geomT, dyn, W, False)
     m = geomT.shape[1]
     for c in range(8):  # the rows plant_tensions reads (cable_tensions_rows)
         for i in range(m):
             rows[c, i] = W[c, i]
     (
-        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
-        f0, f1, f2, f3, f4, f5,
-    ) = _cable_sums(W, u, m)  # fmt: skip
-    (
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
         d00, d01, d02, d11, d12, d22,
         e0, e1, e2, e3, e4, e5,
-    ) = _assemble_system(
-        r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, wext, r, k,
-        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
-        f0, f1, f2, f3, f4, f5,
-    )  # fmt: skip
+    ) = _assemble_system(rot, dyn, wext, _cable_sums(W, u, m))  # fmt: skip
     detA, detS, x0, x1, x2, x3, x4, x5 = _block_solve(
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
@@ -912,7 +913,7 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
 def _equivalent_model_rows(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, Meq, heq, W):
     """:func:`equivalent_model` with its per-cable scratch W (>= (NOMINAL_ROWS, m))."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k = _cable_rows(X, Xdot, geomT, dyn, W, True)
+    rot = _cable_rows(X, Xdot, geomT, dyn, W, True)
     m = geomT.shape[1]
     for i in range(m):
         for a in range(6):
@@ -921,19 +922,11 @@ def _equivalent_model_rows(X, Xdot, geomT, dyn, zero_u, zero_w, J, rates, Jdot, 
         rates[i, 0] = W[6, i]
         rates[i, 1] = W[7, i]
     (
-        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
-        f0, f1, f2, f3, f4, f5,
-    ) = _cable_sums(W, zero_u, m)  # fmt: skip
-    (
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
         d00, d01, d02, d11, d12, d22,
         e0, e1, e2, e3, e4, e5,
-    ) = _assemble_system(
-        r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, dyn, zero_w, r, k,
-        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
-        f0, f1, f2, f3, f4, f5,
-    )  # fmt: skip
+    ) = _assemble_system(rot, dyn, zero_w, _cable_sums(W, zero_u, m))  # fmt: skip
     Meq[0, 0], Meq[0, 1], Meq[0, 2], Meq[1, 1], Meq[1, 2], Meq[2, 2] = a00, a01, a02, a11, a12, a22
     Meq[0, 3], Meq[0, 4], Meq[0, 5] = c00, c01, c02
     Meq[1, 3], Meq[1, 4], Meq[1, 5] = c10, c11, c12

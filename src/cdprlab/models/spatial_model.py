@@ -52,6 +52,7 @@ from cdprlab.models.spatial import (
     pack_geometry_rows,
     quat_to_matrix,
     rigid_body,
+    rotation_vector,
     solve_spd,
     solve_spd6,
 )
@@ -109,16 +110,7 @@ def _rotation_error(qd0, qd1, qd2, qd3, q0, q1, q2, q3, e):
     x = -qd0 * q1 + qd1 * q0 - qd2 * q3 + qd3 * q2
     y = -qd0 * q2 + qd1 * q3 + qd2 * q0 - qd3 * q1
     z = -qd0 * q3 - qd1 * q2 + qd2 * q1 + qd3 * q0
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
-    s = np.sqrt(x * x + y * y + z * z)
-    if s < 1e-6:
-        k = (2.0 / w) * (1.0 - s * s / (3.0 * w * w))
-    else:
-        k = 2.0 * np.arctan2(s, w) / s
-    e[3] = k * x
-    e[4] = k * y
-    e[5] = k * z
+    e[3], e[4], e[5] = rotation_vector(w, x, y, z)
 
 
 @njit(**JIT)
