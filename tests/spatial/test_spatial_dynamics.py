@@ -328,3 +328,40 @@ def test_fused_nominal_equals_the_modular_kernels(name):
         np.testing.assert_allclose(heq, work.heq, rtol=1e-12, atol=1e-12 * np.abs(work.heq).max())
         np.testing.assert_allclose(rates[:, 0], work.J @ Xd, rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(rates[:, 1], work.Jdot @ Xd, rtol=1e-12, atol=1e-12)
+
+
+def _scalar_cable_sums(W: np.ndarray, u: np.ndarray, m: int) -> list[float]:
+    """The 27 cable sums of the plant (s_ab = sum g_a g_b for a <= b, f_a = -sum g_a (u_i - W[8, i])), each added
+    one term at a time in cable order, in plain Python floats."""
+    s = [0.0] * 27
+    for i in range(m):
+        g = [float(W[a, i]) for a in range(6)]
+        t = float(u[i]) - float(W[8, i])
+        k = 0
+        for a in range(6):
+            for b in range(a, 6):
+                s[k] += g[a] * g[b]
+                k += 1
+        for a in range(6):
+            s[21 + a] -= g[a] * t
+    return s
+
+
+@pytest.mark.parametrize("m", [0, 1, 3, 6, 8, 12, 70])
+def test_vector_cable_sums_are_the_scalar_sums_bit_for_bit(m):
+    """The plant's 27 cable sums in LLVM vectors across the sums (sp._cable_sums) against the scalar sums in cable
+    order, on random rows (a wide stack-like W and an exactly sized one) and a strided u: the same bits."""
+    from numba import njit
+
+    @njit
+    def vector_sums(W, u, m):
+        return sp._cable_sums(W, u, m)
+
+    rng = np.random.default_rng(m)
+    for cols in (max(m, 1), 64 + m):
+        W = rng.normal(size=(sp.SCRATCH_ROWS, cols)) * rng.choice([1e-3, 1.0, 1e3], size=(sp.SCRATCH_ROWS, cols))
+        u = rng.normal(size=2 * cols)[::2]  # a non-contiguous view
+        got = np.array(vector_sums(W, u, m))
+        want = np.array(_scalar_cable_sums(W, u, m))
+        assert np.array_equal(got, want), (cols, np.flatnonzero(got != want))
+        assert not any(np.signbit(got) != np.signbit(want))

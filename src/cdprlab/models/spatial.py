@@ -36,6 +36,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.core.errors import RequireLiteralValue
@@ -824,56 +825,66 @@ def _cable_rows(X, V, geomT, dyn, W, jdot):
     return r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k
 
 
+# the 27 cable sums of _cable_sums as products x[a] x[b] of the per-cable vector x = (g_0..g_5, -(u_i - qbias_i), 0),
+# four sums to a vector (the last slot is padding): s_ab for a <= b in row order, then f_0..f_5
+_SUM_PAIRS = [(a, b) for a in range(6) for b in range(a, 6)] + [(a, 6) for a in range(6)] + [(7, 7)]
+
+
+@intrinsic
+def _cable_sums_vector(typingctx, W, u, m):
+    """The sums of :func:`_cable_sums` in 4-wide vectors across the sums: per cable one vector x of its 8 values,
+    7 products of shuffles of x and 7 vector additions; each sum still adds its terms one at a time in cable order,
+    and f_a -= g_a t is f_a + g_a (-t) (negation is exact), so the result is bit for bit the scalar passes'. Written
+    as LLVM vector code: numba cannot vectorise a reduction without reordering it (fastmath), and across the sums
+    there is no loop for it to vectorise. Reads W[0:6, i], W[8, i] and u[i] for i < m (bounds not checked).
+    """
+    if not (isinstance(W, types.Array) and W.ndim == 2 and W.dtype == types.float64 and W.layout == "C"):
+        return None
+    if not (isinstance(u, types.Array) and u.ndim == 1 and u.dtype == types.float64 and isinstance(m, types.Integer)):
+        return None
+    signature = types.UniTuple(types.float64, 27)(W, u, m)
+
+    def codegen(context, builder, sig, args):
+        intp = context.get_value_type(types.intp)
+        i32 = ir.IntType(32)
+        f64 = ir.DoubleType()
+        vec = ir.VectorType(f64, 4)
+        wa = context.make_array(sig.args[0])(context, builder, args[0])
+        ua = context.make_array(sig.args[1])(context, builder, args[1])
+        count = context.cast(builder, args[2], sig.args[2], types.intp)
+        eight = ir.Constant(intp, 8)
+        wrow = builder.sdiv(cgutils.unpack_tuple(builder, wa.strides, 2)[0], eight)  # elements per row of W
+        ustep = builder.sdiv(cgutils.unpack_tuple(builder, ua.strides, 1)[0], eight)
+        accs = [cgutils.alloca_once_value(builder, ir.Constant(vec, [0.0] * 4)) for _ in range(7)]
+        with cgutils.for_range(builder, count, intp=intp) as loop:
+            i = loop.index
+            g = [builder.load(builder.gep(wa.data, [builder.add(builder.mul(wrow, ir.Constant(intp, r)), i)]))
+                 for r in (0, 1, 2, 3, 4, 5, 8)]  # fmt: skip
+            ui = builder.load(builder.gep(ua.data, [builder.mul(ustep, i)]))
+            t = builder.fsub(ui, g[6])
+            x = g[:6] + [builder.fsub(ir.Constant(f64, -0.0), t), ir.Constant(f64, 0.0)]
+            for k in range(7):
+                left = ir.Constant(vec, ir.Undefined)
+                right = ir.Constant(vec, ir.Undefined)
+                for lane, (p, q) in enumerate(_SUM_PAIRS[4 * k : 4 * k + 4]):
+                    left = builder.insert_element(left, x[p], ir.Constant(i32, lane))
+                    right = builder.insert_element(right, x[q], ir.Constant(i32, lane))
+                builder.store(builder.fadd(builder.load(accs[k]), builder.fmul(left, right)), accs[k])
+        sums = []
+        for k in range(7):
+            acc = builder.load(accs[k])
+            sums.extend(builder.extract_element(acc, ir.Constant(i32, lane)) for lane in range(4))
+        return context.make_tuple(builder, sig.return_type, sums[:27])
+
+    return signature, codegen
+
+
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
 def _cable_sums(W, u, m):
     """The sums over the m cables of g g^T (upper triangle, 21) and -g (u_i - qbias_i) (6) from the rows of
-    :func:`_cable_rows`, each in cable order."""
-    # sums over the cables of g g^T and g (u_i - qbias_i), each in cable order (the bits of a single pass),
-    # in four passes of at most 8 running sums: one pass with all 27 spills them to memory (16 registers)
-    s00 = s01 = s02 = s03 = s04 = s05 = f0 = 0.0
-    for i in range(m):
-        ux = W[0, i]
-        s00 += ux * ux
-        s01 += ux * W[1, i]
-        s02 += ux * W[2, i]
-        s03 += ux * W[3, i]
-        s04 += ux * W[4, i]
-        s05 += ux * W[5, i]
-        f0 -= ux * (u[i] - W[8, i])
-    s11 = s12 = s13 = s14 = s15 = f1 = 0.0
-    for i in range(m):
-        uy = W[1, i]
-        s11 += uy * uy
-        s12 += uy * W[2, i]
-        s13 += uy * W[3, i]
-        s14 += uy * W[4, i]
-        s15 += uy * W[5, i]
-        f1 -= uy * (u[i] - W[8, i])
-    s22 = s23 = s24 = s25 = f2 = s33 = s34 = s35 = 0.0
-    for i in range(m):
-        uz, cx, cy, cz = W[2, i], W[3, i], W[4, i], W[5, i]
-        s22 += uz * uz
-        s23 += uz * cx
-        s24 += uz * cy
-        s25 += uz * cz
-        f2 -= uz * (u[i] - W[8, i])
-        s33 += cx * cx
-        s34 += cx * cy
-        s35 += cx * cz
-    s44 = s45 = s55 = f3 = f4 = f5 = 0.0
-    for i in range(m):
-        cx, cy, cz = W[3, i], W[4, i], W[5, i]
-        t = u[i] - W[8, i]
-        s44 += cy * cy
-        s45 += cy * cz
-        s55 += cz * cz
-        f3 -= cx * t
-        f4 -= cy * t
-        f5 -= cz * t
-    return (
-        s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
-        f0, f1, f2, f3, f4, f5,
-    )  # fmt: skip
+    :func:`_cable_rows`, each in cable order (:func:`_cable_sums_vector`; tests/spatial compare it with the scalar
+    passes bit for bit)."""
+    return _cable_sums_vector(W, u, m)
 
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
