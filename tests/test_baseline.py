@@ -12,6 +12,10 @@ events must match exactly: they are integers and decisions. The tolerance is not
 arithmetic may be reordered (a refactor), and far below any physical effect (the FO-SMC's
 sign switching would amplify any larger difference within a run). Events: the same kinds, times,
 cables and reasons, their values to the same 1e-9.
+
+A few cases amplify any rounding change beyond 1e-9 (the same happens to them when one constant moves by one
+ulp: ``make_baseline.py --ulp``); after an exact rewrite of the arithmetic they are re-saved, and
+make_baseline.RESAVED records when, why and what the two measures of its docstring read on the code before.
 """
 
 import json
@@ -31,13 +35,7 @@ METRIC_FLOOR = 1e-12
 CASES = make_baseline.cases()
 
 
-def _relative(a: np.ndarray, b: np.ndarray, floor: float) -> np.ndarray:
-    a2 = a.reshape(a.shape[0], -1)
-    b2 = b.reshape(b.shape[0], -1)
-    if a2.shape[0] == 0:
-        return np.zeros(a2.shape[1])
-    scale = np.maximum(np.abs(b2).max(axis=0), floor)
-    return np.abs(a2 - b2).max(axis=0) / scale
+_relative = make_baseline.relative
 
 
 def _close_values(a: np.ndarray, b: np.ndarray, floor: float) -> bool:

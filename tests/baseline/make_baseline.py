@@ -10,6 +10,15 @@ The files were written from commit 92505f9 (before the component core), except t
 LATER_BASELINE: presets on parts 92505f9 did not have, written from the code that introduced
 them (``python tests/baseline/make_baseline.py NAME ...`` writes only the named cases).
 tests/test_baseline.py compares the current code with them all.
+
+A few cases amplify rounding: a change of the arithmetic that moves no result beyond rounding (an exact
+algebraic rewrite) still moves them past the test's 1e-9, because the same happens to them when one constant
+of the old code moves by one unit in the last place. ``python tests/baseline/make_baseline.py --ulp NAME ...``
+shows it: it runs the named cases with fast-L1's constant c_prev one ulp larger and prints each series' largest
+relative difference to its file, the measure the test uses (``--drift NAME ...``: the same without the
+perturbation, the current code against the file). Such cases are re-saved after a rewrite only when the
+rewrite is shown to be exact by tests of its own, and :data:`RESAVED` says when, why, and what both
+measures read on the code before.
 """
 
 from __future__ import annotations
@@ -164,8 +173,56 @@ def run_case(preset: str, overrides: dict, every: int) -> dict[str, np.ndarray]:
     return data
 
 
+# case -> when it was re-saved, the exact rewrite that moved it, and the two measures of the module docstring on
+# the code before the rewrite (its drift against the old file / its drift under a 1-ulp perturbation of c_prev)
+RESAVED: dict[str, str] = {}
+
+
+def relative(a: np.ndarray, b: np.ndarray, floor: float = 1e-6) -> np.ndarray:
+    """Per channel, max_k |a_k - b_k| / max(max_k |b_k|, floor): the series measure of tests/test_baseline.py."""
+    a2 = a.reshape(a.shape[0], -1)
+    b2 = b.reshape(b.shape[0], -1)
+    if a2.shape[0] == 0:
+        return np.zeros(a2.shape[1])
+    scale = np.maximum(np.abs(b2).max(axis=0), floor)
+    return np.abs(a2 - b2).max(axis=0) / scale
+
+
+def drift(name: str, ulp: bool) -> dict[str, float]:
+    """{series: largest relative difference} of case ``name`` against its file, with fast-L1's c_prev one ulp
+    larger when ``ulp``; "counters" is how many counters differ."""
+    import cdprlab.fractional.fast_l1 as fast_l1
+
+    preset, overrides, every = cases()[name]
+    exact = fast_l1._coefficients
+    if ulp:
+
+        def perturbed(alpha, dt, horizon, tol):
+            c_loc, c_prev, decay, a, b = exact(alpha, dt, horizon, tol)
+            return c_loc, c_prev * (1.0 + 2.0**-52), decay, a, b
+
+        fast_l1._coefficients = perturbed
+        fast_l1.fast_l1_coefficients.cache_clear()
+    try:
+        now = run_case(preset, overrides, every)
+    finally:
+        fast_l1._coefficients = exact
+        fast_l1.fast_l1_coefficients.cache_clear()
+    saved = np.load(HERE / f"{name}.npz")
+    out = {k: float(relative(now[k], saved[k]).max()) for k in SERIES if now[k].shape == saved[k].shape}
+    k = len(saved["counter_names"])
+    out["counters"] = float(np.count_nonzero(now["counter_values"][:k] != saved["counter_values"]))
+    return out
+
+
 def main(names: list[str]) -> int:
-    """Write the named cases (all when none is named)."""
+    """Write the named cases (all when none is named); ``--drift`` / ``--ulp`` print the measures instead."""
+    if names and names[0] in ("--drift", "--ulp"):
+        for name in names[1:]:
+            measures = drift(name, names[0] == "--ulp")
+            top = sorted(measures.items(), key=lambda kv: -kv[1])
+            print(name, " ".join(f"{k}={v:.3g}" for k, v in top if v > 0.0) or "identical")
+        return 0
     chosen = {k: v for k, v in cases().items() if not names or k in names}
     unknown = set(names) - set(chosen)
     if unknown:
