@@ -39,6 +39,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from cdprlab.block_solve import block_apply, block_factor
 from cdprlab.jit import NO_RUNTIME
 from cdprlab.tension import QP_OPTIMAL, null_basis, qp_project
 
@@ -333,18 +334,18 @@ def _remember(N, tau_p, lo, hi, y0, y1, warm):
         warm[0] = 0.0
 
 
+#: the warm vertex's 6 x 6 Gram matrix G = B B^T is refused (the QR answers) when det G <= GRAM_CONDITION prod_a G_aa
+#: (Hadamard's ratio, 1 for orthogonal rows, -> 0 as B becomes singular): on random poses of ipanema3 and cogiro it
+#: refuses the free sets with cond(B) above ~300 and keeps the accepted solutions within ~2e-12 of numpy's LU solve
+#: of B (relative; tests/spatial/test_allocation_vs_lp.py); the loop's optimal active sets have ratios >= 2e-3
+GRAM_CONDITION = 1e-4
+
+
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, n):
-    """:func:`_warm_vertex` for n = AT.shape[0]; a literal n (6) lets LLVM unroll the elimination's loops."""
-    m = AT.shape[1]
-    k0 = int(warm[1])
-    k1 = int(warm[2])
-    i0 = k0 // 2
-    i1 = k1 // 2
-    if i0 == i1 or m != n + 2:
-        return False
-    b0 = lo[i0] if k0 % 2 == 0 else hi[i0]
-    b1 = lo[i1] if k1 % 2 == 0 else hi[i1]
+def _free_eliminate(AT, w, i0, i1, F):
+    """F[:, n:n + 3] = AT_f^-1 [w | a_i0 | a_i1] by Gaussian elimination with partial pivoting of the augmented
+    rows (AT_f: AT without the columns i0, i1, square); False when AT_f is (nearly) singular."""
+    n, m = AT.shape
     scale = 0.0
     j = 0
     for i in range(m):  # column by column: AT is often the transposed view of a C-contiguous (m, n) array
@@ -385,6 +386,95 @@ def _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, n):
             for c in range(a + 1, n):
                 t -= F[a, c] * F[c, col]
             F[a, col] = t * inv
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _free_solve6(AT, w, i0, i1, F):
+    """F[j, 6:9] = (AT_f^-1 [w | a_i0 | a_i1])_j for n = 6 by the normal equations, pivot-free: with B = AT_f
+    (the 6 free cables' columns), B^-1 = B^T G^-1, G = B B^T = sum over the free cables of g g^T (symmetric
+    positive definite when B is regular), solved by 3x3 blocks (:func:`cdprlab.block_solve.block_factor`, once,
+    and :func:`~cdprlab.block_solve.block_apply`, per right-hand side). False (the QR answers) when G is not
+    positive definite or det G <= GRAM_CONDITION prod G_aa (badly conditioned: cond(G) = cond(B)^2)."""
+    m = AT.shape[1]
+    s00 = s01 = s02 = s03 = s04 = s05 = s11 = s12 = s13 = s14 = s15 = 0.0
+    s22 = s23 = s24 = s25 = s33 = s34 = s35 = s44 = s45 = s55 = 0.0
+    for i in range(m):
+        if i == i0 or i == i1:
+            continue
+        g0, g1, g2, g3, g4, g5 = AT[0, i], AT[1, i], AT[2, i], AT[3, i], AT[4, i], AT[5, i]
+        s00 += g0 * g0
+        s01 += g0 * g1
+        s02 += g0 * g2
+        s03 += g0 * g3
+        s04 += g0 * g4
+        s05 += g0 * g5
+        s11 += g1 * g1
+        s12 += g1 * g2
+        s13 += g1 * g3
+        s14 += g1 * g4
+        s15 += g1 * g5
+        s22 += g2 * g2
+        s23 += g2 * g3
+        s24 += g2 * g4
+        s25 += g2 * g5
+        s33 += g3 * g3
+        s34 += g3 * g4
+        s35 += g3 * g5
+        s44 += g4 * g4
+        s45 += g4 * g5
+        s55 += g5 * g5
+    detA, detS, Ai, W, Si = block_factor(
+        s00, s01, s02, s11, s12, s22, s03, s04, s05, s13, s14, s15, s23, s24, s25, s33, s34, s35, s44, s45, s55
+    )  # fmt: skip
+    if not (detA > 0.0 and detS > 0.0 and detA * detS > GRAM_CONDITION * (s00 * s11 * s22 * s33 * s44 * s55)):
+        return False
+    B = (s03, s04, s05, s13, s14, s15, s23, s24, s25)
+    x0, x1, x2, x3, x4, x5 = block_apply(Ai, W, Si, B, w[0], w[1], w[2], w[3], w[4], w[5])
+    y0, y1, y2, y3, y4, y5 = block_apply(Ai, W, Si, B, AT[0, i0], AT[1, i0], AT[2, i0], AT[3, i0], AT[4, i0], AT[5, i0])
+    z0, z1, z2, z3, z4, z5 = block_apply(Ai, W, Si, B, AT[0, i1], AT[1, i1], AT[2, i1], AT[3, i1], AT[4, i1], AT[5, i1])
+    j = 0
+    for i in range(m):  # B^T times the three solutions
+        if i == i0 or i == i1:
+            continue
+        g0, g1, g2, g3, g4, g5 = AT[0, i], AT[1, i], AT[2, i], AT[3, i], AT[4, i], AT[5, i]
+        F[j, 6] = g0 * x0 + g1 * x1 + g2 * x2 + g3 * x3 + g4 * x4 + g5 * x5
+        F[j, 7] = g0 * y0 + g1 * y1 + g2 * y2 + g3 * y3 + g4 * y4 + g5 * y5
+        F[j, 8] = g0 * z0 + g1 * z1 + g2 * z2 + g3 * z3 + g4 * z4 + g5 * z5
+        j += 1
+    return True
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p, pivoting=False):
+    """The KKT point of the two active bounds in ``warm`` = [2, k0, k1, .] found in tension space, without the QR
+    (r = 2 only). Returns True, with tau and tau_p filled, when it is the optimum.
+
+    With the active tensions fixed at their bounds b, the n free ones solve the square system
+    AT_f tau_f = w - AT_a b. x = AT_f^-1 w and M = AT_f^-1 AT_a (n, 2), so tau_f = x - M b: for n = 6 by the
+    pivot-free normal equations in 3x3 blocks (:func:`_free_solve6`), else (or with ``pivoting``) by one
+    Gaussian elimination with partial pivoting of [AT_f | w | AT_a] (:func:`_free_eliminate`).
+    Z = [I; -M] (active rows first) spans the null space of AT, so stationarity of 1/2 |tau|^2 projected on it
+    gives the multipliers mu_k = s_k (Z^T tau)_k (s_k = +1 for a lower bound, -1 for an upper one). Accepted only
+    when both are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
+    problem, so its unique optimum (:func:`_warm_point`'s test, in other coordinates). The least-norm solution
+    is tau_p = tau - Z (Z^T Z)^-1 Z^T tau (tau - tau_p is tau's null-space part). F (n, n + 3) is scratch.
+    """
+    n, m = AT.shape
+    k0 = int(warm[1])
+    k1 = int(warm[2])
+    i0 = k0 // 2
+    i1 = k1 // 2
+    if i0 == i1 or m != n + 2:
+        return False
+    if n == 6 and not pivoting:
+        solved = _free_solve6(AT, w, i0, i1, F)
+    else:
+        solved = _free_eliminate(AT, w, i0, i1, F)
+    if not solved:
+        return False
+    b0 = lo[i0] if k0 % 2 == 0 else hi[i0]
+    b1 = lo[i1] if k1 % 2 == 0 else hi[i1]
     z0 = b0
     z1 = b1
     g00 = 1.0
@@ -424,26 +514,6 @@ def _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, n):
             tau_p[i] = t + F[j, n + 1] * c0 + F[j, n + 2] * c1
             j += 1
     return True
-
-
-@njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p):
-    """The KKT point of the two active bounds in ``warm`` = [2, k0, k1, .] found in tension space, without the QR
-    (r = 2 only). Returns True, with tau and tau_p filled, when it is the optimum.
-
-    With the active tensions fixed at their bounds b, the 6 free ones solve the square system
-    AT_f tau_f = w - AT_a b. One Gaussian elimination (partial pivoting) of [AT_f | w | AT_a] gives
-    x = AT_f^-1 w and M = AT_f^-1 AT_a (n, 2), so tau_f = x - M b. Z = [I; -M] (active rows first) spans
-    the null space of AT, so stationarity of 1/2 |tau|^2 projected on it gives the multipliers
-    mu_k = s_k (Z^T tau)_k (s_k = +1 for a lower bound, -1 for an upper one). Accepted only when both
-    are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
-    problem, so its unique optimum (:func:`_warm_point`'s test, in other coordinates). The least-norm
-    solution is tau_p = tau - Z (Z^T Z)^-1 Z^T tau (tau - tau_p is tau's null-space part).
-    F (n, n + 3) is scratch.
-    """
-    if AT.shape[0] == 6:  # the spatial robot: the same arithmetic with constant trip counts
-        return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, 6)
-    return _warm_vertex_n(AT, w, lo, hi, warm, F, tau, tau_p, AT.shape[0])
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)

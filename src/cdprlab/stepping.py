@@ -25,7 +25,8 @@ from cdprlab.core.component import M_DYN, M_HEQ, M_J, M_JDOT, M_MEQ
 from cdprlab.core.kernels import C_EVENTS, JIT, NCOUNT
 from cdprlab.dynamics import cable_tensions as planar_cable_tensions
 from cdprlab.dynamics import solve3
-from cdprlab.models.spatial import cable_tensions, solve_spd
+from cdprlab.models.spatial import cable_tensions_rates, solve_spd
+from cdprlab.models.spatial_model import M_RATES
 
 # One control period of the loop's roles plus the allocated tensions: the measurement (pose, twist)
 # comes from the caller, the state lives in the components' arrays as in the closed loop.
@@ -84,7 +85,8 @@ def spatial_tensions(model, Xdot, u, tens):
     tau, rhs, xdd, Lw = tens[0], tens[1], tens[2], tens[3]
     _model_wrench(model, u, rhs)
     solve_spd(model[M_MEQ], rhs, xdd, Lw)
-    cable_tensions(Xdot, xdd, u, model[M_J], model[M_JDOT], model[M_DYN], tau)
+    # the allocator's tau0 kernel: L' and dJ/dt Xdot from the nominal model's stored cable rates
+    cable_tensions_rates(xdd, u, model[M_J], model[M_RATES], model[M_DYN], tau)
 
 
 TENSION_STEPS = {3: f"{__name__}:planar_tensions", 6: f"{__name__}:spatial_tensions"}

@@ -172,3 +172,114 @@ def test_warm_started_r2_gives_the_cold_optimum_along_a_path():
     assert accepted > 0.8 * feasible, (accepted, feasible)
     assert vertex > 0.8 * feasible, (vertex, feasible)
     assert changes >= 2  # the path crosses a change of active set
+
+
+def _robot_problems(name, cases, seed):
+    """Random poses of a preset robot around its home (20 % of the frame's span, 0.1 rad), with wrenches near
+    gravity's, from tensions just above the lower bounds, or (every third) made to have two active lower bounds at
+    the optimum: tau in the range of A (so orthogonal to the null space) except on two cables, which are raised to
+    their bounds from below, so the multipliers are >= 0 (KKT by construction; the loop's regime)."""
+    from cdprlab.robot import load_robot
+
+    robot = load_robot(name)
+    lo, hi = robot.tension_bounds()
+    home = np.asarray(robot.home, float)
+    anchors = np.asarray(robot.anchors, float)
+    span = anchors.max(axis=0) - anchors.min(axis=0)
+    rng = np.random.default_rng(seed)
+    for k in range(cases):
+        X = home.copy()
+        X[:3] += rng.uniform(-0.2, 0.2, 3) * span
+        X[3:] = sp.quaternion_multiply(sp.quaternion_exp(rng.normal(size=3) * 0.1), home[3:])
+        AT = np.ascontiguousarray(robot.structure_matrix(X))
+        if k % 3 == 2:
+            t = lo + rng.uniform(0.05, 0.3, lo.size) * (hi - lo)
+            i0, i1 = rng.choice(lo.size, 2, replace=False)
+            t[[i0, i1]] = lo[[i0, i1]] - rng.uniform(0.05, 0.3, 2) * (hi - lo)[[i0, i1]]
+            tau = AT.T @ np.linalg.lstsq(AT.T, t, rcond=None)[0]  # projected onto the range of A
+            rest = np.ones(lo.size, bool)
+            rest[[i0, i1]] = False
+            if tau[i0] < lo[i0] and tau[i1] < lo[i1] and np.all(tau[rest] > lo[rest]) and np.all(tau[rest] < hi[rest]):
+                tau[[i0, i1]] = lo[[i0, i1]]
+                yield AT, AT @ tau, lo, hi
+                continue
+        if k % 2:
+            w = AT @ (lo + rng.uniform(0.0, 0.02, lo.size) * (hi - lo))
+        else:
+            g = -robot.gravity_wrench(X)
+            w = g + rng.normal(size=6) * np.abs(g).max() * np.array([0.3, 0.3, 0.3, 0.05, 0.05, 0.05])
+        yield AT, w, lo, hi
+
+
+@pytest.mark.parametrize("name", ["ipanema3", "cogiro"])
+def test_warm_vertex_normal_equations_agree_with_pivoting_numpy_and_highs(name):
+    """The n = 6 warm vertex solves the free cables' 6 x 6 system by the pivot-free normal equations (G = B B^T in
+    3x3 blocks, cond(G) = cond(B)^2), for every pair of free-set exclusions of random poses: its solutions against
+    numpy's LU solve of B itself and the general path's pivoting elimination (1e-11 of each column's scale; measured
+    <= 2e-12), refused only for a badly conditioned B (then allocate_r2 still returns the cold optimum), its accept /
+    reject decision against the pivoting one, and every accepted vertex against the cold QR + polygon optimum (1e-9),
+    HiGHS's feasibility and the KKT conditions (scipy null space + NNLS)."""
+    from cdprlab.allocation import AllocationWork, _free_eliminate, _free_solve6, _warm_vertex, allocate_r2
+
+    solved = refused = accepted = 0
+    F6, Fp = np.empty((6, 9)), np.empty((6, 9))
+    t6, p6, tp, pp = np.empty(8), np.empty(8), np.empty(8), np.empty(8)
+    again = AllocationWork(6, 8)
+    for AT, w, lo, hi in _robot_problems(name, 150, 11):
+        tol = 1e-9 * float(hi.max())
+        cold = AllocationWork(6, 8)
+        status, _ = allocate_r2(AT, w, lo, hi, tol, cold.tau, *cold.qr(), cold.P0, cold.P1, cold.warm, cold.F)
+        scale_t = float(np.abs(cold.tau).max())
+        for i0 in range(8):
+            for i1 in range(i0 + 1, 8):
+                assert _free_eliminate(AT, w, i0, i1, Fp)
+                B = np.delete(AT, [i0, i1], axis=1)
+                warm = np.array([2.0, 2 * i0, 2 * i1, 0.0])
+                if not _free_solve6(AT, w, i0, i1, F6):
+                    refused += 1
+                    assert np.linalg.cond(B) > 100.0
+                    again.warm[:] = warm
+                    s2, _ = allocate_r2(AT, w, lo, hi, tol, again.tau, *again.qr(), again.P0, again.P1, again.warm,
+                                        again.F)  # fmt: skip
+                    assert s2 == status and again.warm[3] != 2.0
+                    if status == 0:
+                        assert np.abs(again.tau - cold.tau).max() <= 1e-9 * scale_t
+                    continue
+                ref = np.linalg.solve(B, np.column_stack([w, AT[:, i0], AT[:, i1]]))
+                scale = np.abs(ref).max(axis=0)
+                assert np.all(np.abs(F6[:, 6:] - ref) <= 1e-11 * scale), (i0, i1)
+                assert np.all(np.abs(F6[:, 6:] - Fp[:, 6:]) <= 1e-11 * scale), (i0, i1)
+                solved += 1
+                ok6 = _warm_vertex(AT, w, lo, hi, warm, F6, t6, p6)
+                okp = _warm_vertex(AT, w, lo, hi, warm, Fp, tp, pp, True)
+                assert ok6 == okp, (i0, i1)
+                if not ok6:
+                    continue
+                accepted += 1
+                assert status == 0 and lp_feasible(AT, w, lo, hi)
+                assert np.abs(t6 - tp).max() <= 1e-11 * scale_t and np.abs(p6 - pp).max() <= 1e-11 * scale_t
+                assert np.abs(t6 - cold.tau).max() <= 1e-9 * scale_t  # the unique optimum
+                assert np.abs(p6 - cold.tau_p).max() <= 1e-9 * scale_t  # the least-norm solution
+                np.testing.assert_allclose(AT @ t6, w, atol=1e-9 * scale_t)
+                assert np.all(t6 >= lo) and np.all(t6 <= hi)
+                assert kkt_residual(AT, t6, lo, hi, 1e-7 * scale_t) <= 1e-7 * scale_t
+    assert solved + refused == 150 * 28 and refused < 0.15 * solved
+    assert accepted >= 25, accepted
+
+
+def test_warm_vertex_refuses_a_badly_conditioned_gram_matrix():
+    """Free cables whose columns are nearly dependent (cond(B) ~ 1e6, so cond(G) ~ 1e12): the pivot-free solve
+    refuses (the QR answers) while the pivoting elimination, which only refuses a (nearly) singular B, solves it."""
+    from cdprlab.allocation import _free_eliminate, _free_solve6
+
+    rng = np.random.default_rng(5)
+    AT = rng.normal(size=(6, 8))
+    AT[:, 5] = AT[:, 4] + 1e-6 * rng.normal(size=6)  # two free cables almost parallel
+    F = np.empty((6, 9))
+    w = rng.normal(size=6)
+    assert np.linalg.cond(np.delete(AT, [6, 7], axis=1)) > 1e5
+    assert not _free_solve6(AT, w, 6, 7, F)
+    assert _free_eliminate(AT, w, 6, 7, F)
+    AT[:, :6] = np.eye(6) + 0.1 * rng.normal(size=(6, 6))  # well conditioned: solved, as numpy solves it
+    assert _free_solve6(AT, w, 6, 7, F)
+    np.testing.assert_allclose(F[:, 6:], np.linalg.solve(AT[:, :6], np.column_stack([w, AT[:, 6:]])), rtol=1e-12)

@@ -41,6 +41,7 @@ from numba.core import cgutils
 from numba.core.errors import RequireLiteralValue
 from numba.extending import intrinsic
 
+from cdprlab.block_solve import block_solve
 from cdprlab.jit import NO_RUNTIME
 
 # ----- layout of the packed dynamic parameters -----
@@ -445,6 +446,26 @@ def cable_tensions(Xdot, Xddot, u, J, Jdot, dyn, tension):
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def cable_tensions_rates(Xddot, u, J, rates, dyn, tension):
+    """Eq. (13) from J (m, n) and the cable rates :func:`equivalent_model` stores (``rates`` (m, 2): L'_i in column
+    0, (dJ/dt Xdot)_i in column 1): L'' = J Xddot + (dJ/dt Xdot), tension (m,) (N).
+
+    :func:`cable_tensions` without its products J Xdot and dJ/dt Xdot, which the nominal model has already formed.
+    """
+    r = dyn[RADIUS]
+    Im = dyn[ACT_INERTIA]
+    D = dyn[ACT_DAMPING]
+    Fc = dyn[ACT_COULOMB]
+    vs = dyn[COULOMB_SCALE]
+    n = J.shape[1]
+    for i in range(J.shape[0]):
+        JX = 0.0
+        for a in range(n):
+            JX += J[i, a] * Xddot[a]
+        tension[i] = drum_tension(rates[i, 0], JX + rates[i, 1], u[i], r, Im, D, Fc, vs)
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def cable_tensions_rows(Xddot, u, rows, dyn, tension):
     """Eq. (13) from the cable rows :func:`plant_rhs` stores (``rows`` (8, m): g = -J^T in rows 0-5, L' in row 6,
     dJ/dt Xdot in row 7): L'' = J Xddot + (dJ/dt Xdot), tension (m,) (N).
@@ -532,73 +553,12 @@ def plant_derivative_kernel(
     return pivot
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _sym3_inverse(a00, a01, a02, a11, a12, a22):
-    """Inverse of a symmetric 3x3 matrix by cofactors: (det, i00, i01, i02, i11, i12, i22)."""
-    c00 = a11 * a22 - a12 * a12
-    c01 = a02 * a12 - a01 * a22
-    c02 = a01 * a12 - a02 * a11
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    inv = 1.0 / det
-    c11 = a00 * a22 - a02 * a02
-    c12 = a01 * a02 - a00 * a12
-    c22 = a00 * a11 - a01 * a01
-    return det, c00 * inv, c01 * inv, c02 * inv, c11 * inv, c12 * inv, c22 * inv
-
-
-@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _block_solve(
-    a00, a01, a02, a11, a12, a22,
-    c00, c01, c02, c10, c11, c12, c20, c21, c22,
-    d00, d01, d02, d11, d12, d22,
-    e0, e1, e2, e3, e4, e5,
-):  # fmt: skip
-    """x of [[A, B], [B^T, C]] x = e for a symmetric positive definite 6x6 matrix in 3x3 blocks (A, C by their
-    upper triangles, B row-major): (det A, det S, x0, ..., x5), S = C - B^T A^-1 B the Schur complement.
-
-    Cofactor inverses of A and S (two divisions, no square roots); both determinants are > 0 exactly when
-    the matrix is positive definite (x is not valid otherwise).
-    """
-    # block solve: x2 = S^-1 (e2 - B^T A^-1 e1), x1 = A^-1 (e1 - B x2), S = C - B^T A^-1 B
-    detA, p00, p01, p02, p11, p12, p22 = _sym3_inverse(a00, a01, a02, a11, a12, a22)
-    # W = A^-1 B
-    w00 = p00 * c00 + p01 * c10 + p02 * c20
-    w01 = p00 * c01 + p01 * c11 + p02 * c21
-    w02 = p00 * c02 + p01 * c12 + p02 * c22
-    w10 = p01 * c00 + p11 * c10 + p12 * c20
-    w11 = p01 * c01 + p11 * c11 + p12 * c21
-    w12 = p01 * c02 + p11 * c12 + p12 * c22
-    w20 = p02 * c00 + p12 * c10 + p22 * c20
-    w21 = p02 * c01 + p12 * c11 + p22 * c21
-    w22 = p02 * c02 + p12 * c12 + p22 * c22
-    q00 = d00 - (c00 * w00 + c10 * w10 + c20 * w20)
-    q01 = d01 - (c00 * w01 + c10 * w11 + c20 * w21)
-    q02 = d02 - (c00 * w02 + c10 * w12 + c20 * w22)
-    q11 = d11 - (c01 * w01 + c11 * w11 + c21 * w21)
-    q12 = d12 - (c01 * w02 + c11 * w12 + c21 * w22)
-    q22 = d22 - (c02 * w02 + c12 * w12 + c22 * w22)
-    detS, n00, n01, n02, n11, n12, n22 = _sym3_inverse(q00, q01, q02, q11, q12, q22)
-    z0 = p00 * e0 + p01 * e1 + p02 * e2  # A^-1 e1
-    z1 = p01 * e0 + p11 * e1 + p12 * e2
-    z2 = p02 * e0 + p12 * e1 + p22 * e2
-    g0 = e3 - (c00 * z0 + c10 * z1 + c20 * z2)
-    g1 = e4 - (c01 * z0 + c11 * z1 + c21 * z2)
-    g2 = e5 - (c02 * z0 + c12 * z1 + c22 * z2)
-    y3 = n00 * g0 + n01 * g1 + n02 * g2
-    y4 = n01 * g0 + n11 * g1 + n12 * g2
-    y5 = n02 * g0 + n12 * g1 + n22 * g2
-    x0 = z0 - (w00 * y3 + w01 * y4 + w02 * y5)
-    x1 = z1 - (w10 * y3 + w11 * y4 + w12 * y5)
-    x2 = z2 - (w20 * y3 + w21 * y4 + w22 * y5)
-    return detA, detS, x0, x1, x2, y3, y4, y5
-
-
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def solve_spd6(A, b, x):
-    """Solve A x = b for a symmetric positive definite A (6, 6) by 3x3 blocks (:func:`_block_solve`, the plant's
-    solve); returns min(det of the upper-left block, det of its Schur complement) (<= 0: not positive definite,
-    x not valid)."""
-    detA, detS, x0, x1, x2, x3, x4, x5 = _block_solve(
+    """Solve A x = b for a symmetric positive definite A (6, 6) by 3x3 blocks (:func:`cdprlab.block_solve.block_solve`,
+    the plant's solve); returns min(det of the upper-left block, det of its Schur complement) (<= 0: not positive
+    definite, x not valid)."""
+    detA, detS, x0, x1, x2, x3, x4, x5 = block_solve(
         A[0, 0], A[0, 1], A[0, 2], A[1, 1], A[1, 2], A[2, 2],
         A[0, 3], A[0, 4], A[0, 5], A[1, 3], A[1, 4], A[1, 5], A[2, 3], A[2, 4], A[2, 5],
         A[3, 3], A[3, 4], A[3, 5], A[4, 4], A[4, 5], A[5, 5],
@@ -890,7 +850,7 @@ def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
         s00, s01, s02, s03, s04, s05, s11, s12, s13, s14, s15, s22, s23, s24, s25, s33, s34, s35, s44, s45, s55,
         f0, f1, f2, f3, f4, f5,
     )  # fmt: skip
-    detA, detS, x0, x1, x2, x3, x4, x5 = _block_solve(
+    detA, detS, x0, x1, x2, x3, x4, x5 = block_solve(
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
         d00, d01, d02, d11, d12, d22,

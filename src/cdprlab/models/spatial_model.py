@@ -42,7 +42,7 @@ from cdprlab.models.spatial import (
     NSTATE,
     SCRATCH_ROWS,
     cable_geometry,
-    cable_tensions,
+    cable_tensions_rates,
     cable_tensions_rows,
     equivalent_bias,
     equivalent_mass,
@@ -56,6 +56,9 @@ from cdprlab.models.spatial import (
     solve_spd6,
 )
 from cdprlab.models.spatial import plant_rhs as _plant_rhs
+
+#: the nominal model's cable rates (m, 2): (L'_i, (dJ/dt Xdot)_i), written by both nominal steps
+M_RATES = 18
 
 # ----- plant -----
 
@@ -164,6 +167,13 @@ def nominal_constant(X, Xdot, model):
         omega[a] = Xdot[3 + a]
     rigid_body(R, omega, dyn, Mp, bias)
     equivalent_bias(Xdot, J, Jdot, bias, zero, dyn, heq, qbias)
+    rates = model[M_RATES]  # (L', dJ/dt Xdot) per cable, as nominal_full's: (J Xdot, 0) with dJ/dt = 0
+    for i in range(J.shape[0]):
+        Ld = 0.0
+        for a in range(J.shape[1]):
+            Ld += J[i, a] * Xdot[a]
+        rates[i, 0] = Ld
+        rates[i, 1] = 0.0
 
 
 # ----- allocator: J^T u = v with the predicted tensions inside their bounds -----
@@ -177,12 +187,15 @@ def nominal_constant(X, Xdot, model):
 def _wrench(data, model, Xdot, v):
     """The wrench problem of v: tau0 into data[5] and, into data[4], the negated wrench -(v / r - J^T tau0).
 
+    tau0 is eq. (13) at u = 0 from the nominal model's cable rates (model[M_RATES]: L' and dJ/dt Xdot, which both
+    nominal steps store), so no J Xdot or dJ/dt Xdot product is formed again here (Xdot is not read).
+
     The kernels then take J^T (the transposed view of the C-contiguous J, which the QR reads row by row) as
     their AT: J^T tau = -(v / r - J^T tau0) is A^T tau = v / r - J^T tau0 with both sides negated (A^T = -J^T),
     the same constraints, so the same tensions (negation is exact), with no copy of A.
     """
     wv, tau0, xdd, rhs, Lw, zero = data[4], data[5], data[6], data[7], data[8], data[9]
-    Meq, heq, J, Jdot, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_JDOT], model[M_DYN]
+    Meq, heq, J, rates, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_RATES], model[M_DYN]
     n = heq.shape[0]
     m = J.shape[0]
     for a in range(n):
@@ -191,7 +204,7 @@ def _wrench(data, model, Xdot, v):
         solve_spd6(Meq, rhs, xdd)  # the plant's 3x3 block solve: no square roots
     else:
         solve_spd(Meq, rhs, xdd, Lw)
-    cable_tensions(Xdot, xdd, zero, J, Jdot, dyn, tau0)
+    cable_tensions_rates(xdd, zero, J, rates, dyn, tau0)
     radius = data[0][3]
     for a in range(n):
         s = 0.0
