@@ -132,7 +132,7 @@ def role_costs(repeats: int = 5) -> dict[str, float]:
     counters[:] = 0.0
     out["allocate (r = 2)"] = max(both - out["nominal (J, dJ/dt, M_eq, h_eq)"], 0.0)
     # the allocate role in two parts: its wrench problem (M_eq solve, tau0, J^T tau0) and the rest (the warm
-    # vertex's 6 x 9 elimination with pivoting and its KKT test in 99.9 % of the steps, the torques)
+    # vertex (the pivot-free 6 x 6 normal equations in 3x3 blocks) and its KKT test in 99.9 % of the steps, the torques)
     wrench = getattr(importlib.import_module(steps["allocate"].partition(":")[0]), "_wrench", None)
     if wrench is not None:
         part = _best(lambda: _wrench_part(nominal, wrench, X, Xd, model, alloc, V), repeats)

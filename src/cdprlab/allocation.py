@@ -390,25 +390,41 @@ def _free_eliminate(AT, w, i0, i1, F):
 
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _free_solve6(AT, w, i0, i1, F):
-    """F[j, 6:9] = (AT_f^-1 [w | a_i0 | a_i1])_j for n = 6 by the normal equations, pivot-free: with B = AT_f
-    (the 6 free cables' columns), B^-1 = B^T G^-1, G = B B^T = sum over the free cables of g g^T (symmetric
-    positive definite when B is regular), solved by 3x3 blocks (:func:`cdprlab.block_solve.block_factor`, once,
-    and :func:`~cdprlab.block_solve.block_apply`, per right-hand side). False (the QR answers) when G is not
-    positive definite or det G <= GRAM_CONDITION prod G_aa (badly conditioned: cond(G) = cond(B)^2)."""
-    m = AT.shape[1]
-    s00 = s01 = s02 = s03 = s04 = s05 = s11 = s12 = s13 = s14 = s15 = 0.0
-    s22 = s23 = s24 = s25 = s33 = s34 = s35 = s44 = s45 = s55 = 0.0
-    for i in range(m):
-        if i == i0 or i == i1:
-            continue
-        g0, g1, g2, g3, g4, g5 = AT[0, i], AT[1, i], AT[2, i], AT[3, i], AT[4, i], AT[5, i]
+def _warm_vertex6(AT, w, lo, hi, k0, k1, tau, tau_p):
+    """:func:`_warm_vertex` for n = 6, pivot-free, in scalars: 1 (accepted: tau, tau_p filled), 0 (not the optimum)
+    or -1 (refused: the Gram matrix below is not positive definite or badly conditioned; the QR answers).
+    tau and tau_p are scratch unless accepted.
+
+    With B = AT_f (the 6 free cables' columns), B^-1 = B^T G^-1, G = B B^T = sum over the free cables of g g^T
+    (symmetric positive definite when B is regular), factored once by 3x3 blocks
+    (:func:`cdprlab.block_solve.block_factor`) and solved per right-hand side (``block_apply``).
+    G X = w - a_i0 b0 - a_i1 b1 gives the free tensions tau_f = B^T X, and since B tau_f = G X, the products of
+    :func:`_warm_vertex` need no M = B^-1 [a_i0 a_i1] = B^T Y (G Y = [a_i0 a_i1]): M^T tau_f = [a_i0 a_i1]^T X,
+    Z^T Z = I + M^T M = I + [a_i0 a_i1]^T Y and tau - tau_p = [c; -M c] has free part -B^T Y c. Refused when
+    det G <= GRAM_CONDITION prod_a G_aa (cond(G) = cond(B)^2).
+    """
+    i0 = k0 // 2
+    i1 = k1 // 2
+    b0 = lo[i0] if k0 % 2 == 0 else hi[i0]
+    b1 = lo[i1] if k1 % 2 == 0 else hi[i1]
+    lo_i, hi_i = min(i0, i1), max(i0, i1)
+    # the 21 sums in three passes of at most 9 running sums: one pass with all of them spills them to memory
+    s00 = s01 = s02 = s03 = s04 = s05 = 0.0
+    for j in range(6):  # free cable j is cable i, skipping i0 and i1: a constant trip count, unrolled
+        i = j + (j >= lo_i)
+        i += i >= hi_i
+        g0 = AT[0, i]
         s00 += g0 * g0
-        s01 += g0 * g1
-        s02 += g0 * g2
-        s03 += g0 * g3
-        s04 += g0 * g4
-        s05 += g0 * g5
+        s01 += g0 * AT[1, i]
+        s02 += g0 * AT[2, i]
+        s03 += g0 * AT[3, i]
+        s04 += g0 * AT[4, i]
+        s05 += g0 * AT[5, i]
+    s11 = s12 = s13 = s14 = s15 = s22 = s23 = s24 = s25 = 0.0
+    for j in range(6):
+        i = j + (j >= lo_i)
+        i += i >= hi_i
+        g1, g2, g3, g4, g5 = AT[1, i], AT[2, i], AT[3, i], AT[4, i], AT[5, i]
         s11 += g1 * g1
         s12 += g1 * g2
         s13 += g1 * g3
@@ -418,6 +434,11 @@ def _free_solve6(AT, w, i0, i1, F):
         s23 += g2 * g3
         s24 += g2 * g4
         s25 += g2 * g5
+    s33 = s34 = s35 = s44 = s45 = s55 = 0.0
+    for j in range(6):
+        i = j + (j >= lo_i)
+        i += i >= hi_i
+        g3, g4, g5 = AT[3, i], AT[4, i], AT[5, i]
         s33 += g3 * g3
         s34 += g3 * g4
         s35 += g3 * g5
@@ -428,21 +449,48 @@ def _free_solve6(AT, w, i0, i1, F):
         s00, s01, s02, s11, s12, s22, s03, s04, s05, s13, s14, s15, s23, s24, s25, s33, s34, s35, s44, s45, s55
     )  # fmt: skip
     if not (detA > 0.0 and detS > 0.0 and detA * detS > GRAM_CONDITION * (s00 * s11 * s22 * s33 * s44 * s55)):
-        return False
+        return -1
     B = (s03, s04, s05, s13, s14, s15, s23, s24, s25)
-    x0, x1, x2, x3, x4, x5 = block_apply(Ai, W, Si, B, w[0], w[1], w[2], w[3], w[4], w[5])
-    y0, y1, y2, y3, y4, y5 = block_apply(Ai, W, Si, B, AT[0, i0], AT[1, i0], AT[2, i0], AT[3, i0], AT[4, i0], AT[5, i0])
-    z0, z1, z2, z3, z4, z5 = block_apply(Ai, W, Si, B, AT[0, i1], AT[1, i1], AT[2, i1], AT[3, i1], AT[4, i1], AT[5, i1])
-    j = 0
-    for i in range(m):  # B^T times the three solutions
-        if i == i0 or i == i1:
-            continue
-        g0, g1, g2, g3, g4, g5 = AT[0, i], AT[1, i], AT[2, i], AT[3, i], AT[4, i], AT[5, i]
-        F[j, 6] = g0 * x0 + g1 * x1 + g2 * x2 + g3 * x3 + g4 * x4 + g5 * x5
-        F[j, 7] = g0 * y0 + g1 * y1 + g2 * y2 + g3 * y3 + g4 * y4 + g5 * y5
-        F[j, 8] = g0 * z0 + g1 * z1 + g2 * z2 + g3 * z3 + g4 * z4 + g5 * z5
-        j += 1
-    return True
+    p0, p1, p2, p3, p4, p5 = AT[0, i0], AT[1, i0], AT[2, i0], AT[3, i0], AT[4, i0], AT[5, i0]
+    q0, q1, q2, q3, q4, q5 = AT[0, i1], AT[1, i1], AT[2, i1], AT[3, i1], AT[4, i1], AT[5, i1]
+    x0, x1, x2, x3, x4, x5 = block_apply(
+        Ai, W, Si, B,
+        w[0] - p0 * b0 - q0 * b1, w[1] - p1 * b0 - q1 * b1, w[2] - p2 * b0 - q2 * b1,
+        w[3] - p3 * b0 - q3 * b1, w[4] - p4 * b0 - q4 * b1, w[5] - p5 * b0 - q5 * b1,
+    )  # fmt: skip
+    for j in range(6):  # the free tensions tau_f = B^T X, inside their exact bounds
+        i = j + (j >= lo_i)
+        i += i >= hi_i
+        t = AT[0, i] * x0 + AT[1, i] * x1 + AT[2, i] * x2 + AT[3, i] * x3 + AT[4, i] * x4 + AT[5, i] * x5
+        if t < lo[i] or t > hi[i]:
+            return 0
+        tau[i] = t
+    z0 = b0 - (p0 * x0 + p1 * x1 + p2 * x2 + p3 * x3 + p4 * x4 + p5 * x5)  # Z^T tau = b - M^T tau_f
+    z1 = b1 - (q0 * x0 + q1 * x1 + q2 * x2 + q3 * x3 + q4 * x4 + q5 * x5)
+    mu0 = z0 if k0 % 2 == 0 else -z0
+    mu1 = z1 if k1 % 2 == 0 else -z1
+    if mu0 < 0.0 or mu1 < 0.0:
+        return 0
+    y0, y1, y2, y3, y4, y5 = block_apply(Ai, W, Si, B, p0, p1, p2, p3, p4, p5)
+    v0, v1, v2, v3, v4, v5 = block_apply(Ai, W, Si, B, q0, q1, q2, q3, q4, q5)
+    g00 = 1.0 + (p0 * y0 + p1 * y1 + p2 * y2 + p3 * y3 + p4 * y4 + p5 * y5)  # Z^T Z = I + M^T M
+    g01 = p0 * v0 + p1 * v1 + p2 * v2 + p3 * v3 + p4 * v4 + p5 * v5
+    g11 = 1.0 + (q0 * v0 + q1 * v1 + q2 * v2 + q3 * v3 + q4 * v4 + q5 * v5)
+    det = g00 * g11 - g01 * g01  # >= 1
+    c0 = (g11 * z0 - g01 * z1) / det
+    c1 = (g00 * z1 - g01 * z0) / det
+    tau[i0] = b0
+    tau[i1] = b1
+    tau_p[i0] = b0 - c0
+    tau_p[i1] = b1 - c1
+    e0, e1, e2 = y0 * c0 + v0 * c1, y1 * c0 + v1 * c1, y2 * c0 + v2 * c1
+    e3, e4, e5 = y3 * c0 + v3 * c1, y4 * c0 + v4 * c1, y5 * c0 + v5 * c1
+    for j in range(6):  # tau_p = tau + M c on the free cables, M c = B^T (Y c)
+        i = j + (j >= lo_i)
+        i += i >= hi_i
+        tau_p[i] = tau[i] + (AT[0, i] * e0 + AT[1, i] * e1 + AT[2, i] * e2 + AT[3, i] * e3 + AT[4, i] * e4
+                             + AT[5, i] * e5)  # fmt: skip
+    return 1
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -451,9 +499,9 @@ def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p, pivoting=False):
     (r = 2 only). Returns True, with tau and tau_p filled, when it is the optimum.
 
     With the active tensions fixed at their bounds b, the n free ones solve the square system
-    AT_f tau_f = w - AT_a b. x = AT_f^-1 w and M = AT_f^-1 AT_a (n, 2), so tau_f = x - M b: for n = 6 by the
-    pivot-free normal equations in 3x3 blocks (:func:`_free_solve6`), else (or with ``pivoting``) by one
-    Gaussian elimination with partial pivoting of [AT_f | w | AT_a] (:func:`_free_eliminate`).
+    AT_f tau_f = w - AT_a b. x = AT_f^-1 w and M = AT_f^-1 AT_a (n, 2), so tau_f = x - M b, by one Gaussian
+    elimination with partial pivoting of [AT_f | w | AT_a] (:func:`_free_eliminate`); for n = 6 (unless
+    ``pivoting``) the same test by the pivot-free normal equations in 3x3 blocks instead (:func:`_warm_vertex6`).
     Z = [I; -M] (active rows first) spans the null space of AT, so stationarity of 1/2 |tau|^2 projected on it
     gives the multipliers mu_k = s_k (Z^T tau)_k (s_k = +1 for a lower bound, -1 for an upper one). Accepted only
     when both are >= 0 and every free tension is inside its exact bounds: the KKT point of the strictly convex
@@ -468,10 +516,8 @@ def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p, pivoting=False):
     if i0 == i1 or m != n + 2:
         return False
     if n == 6 and not pivoting:
-        solved = _free_solve6(AT, w, i0, i1, F)
-    else:
-        solved = _free_eliminate(AT, w, i0, i1, F)
-    if not solved:
+        return _warm_vertex6(AT, w, lo, hi, k0, k1, tau, tau_p) == 1
+    if not _free_eliminate(AT, w, i0, i1, F):
         return False
     b0 = lo[i0] if k0 % 2 == 0 else hi[i0]
     b1 = lo[i1] if k1 % 2 == 0 else hi[i1]

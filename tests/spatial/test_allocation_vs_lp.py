@@ -213,73 +213,76 @@ def _robot_problems(name, cases, seed):
 
 @pytest.mark.parametrize("name", ["ipanema3", "cogiro"])
 def test_warm_vertex_normal_equations_agree_with_pivoting_numpy_and_highs(name):
-    """The n = 6 warm vertex solves the free cables' 6 x 6 system by the pivot-free normal equations (G = B B^T in
-    3x3 blocks, cond(G) = cond(B)^2), for every pair of free-set exclusions of random poses: its solutions against
-    numpy's LU solve of B itself and the general path's pivoting elimination (1e-11 of each column's scale; measured
-    <= 2e-12), refused only for a badly conditioned B (then allocate_r2 still returns the cold optimum), its accept /
-    reject decision against the pivoting one, and every accepted vertex against the cold QR + polygon optimum (1e-9),
-    HiGHS's feasibility and the KKT conditions (scipy null space + NNLS)."""
-    from cdprlab.allocation import AllocationWork, _free_eliminate, _free_solve6, _warm_vertex, allocate_r2
+    """The n = 6 warm vertex (:func:`cdprlab.allocation._warm_vertex6`) solves the free cables' 6 x 6 system by the
+    pivot-free normal equations (G = B B^T in 3x3 blocks, cond(G) = cond(B)^2), tried here on every pair of lower
+    bounds of random poses: refused only for a badly conditioned B (then allocate_r2 still returns the cold
+    optimum); otherwise the same accept / reject decision as the general path's pivoting elimination, and every
+    accepted vertex equal to the pivoting one (1e-11 of the largest tension; measured ~1e-14), to numpy's LU solve of
+    B tau_f = w - A_a b (1e-11), to the cold QR + polygon optimum (1e-9), feasible for HiGHS and a KKT point
+    (scipy null space + NNLS)."""
+    from cdprlab.allocation import AllocationWork, _warm_vertex, _warm_vertex6, allocate_r2
 
-    solved = refused = accepted = 0
-    F6, Fp = np.empty((6, 9)), np.empty((6, 9))
+    tried = refused = accepted = 0
+    F = np.empty((6, 9))
     t6, p6, tp, pp = np.empty(8), np.empty(8), np.empty(8), np.empty(8)
     again = AllocationWork(6, 8)
     for AT, w, lo, hi in _robot_problems(name, 150, 11):
         tol = 1e-9 * float(hi.max())
         cold = AllocationWork(6, 8)
         status, _ = allocate_r2(AT, w, lo, hi, tol, cold.tau, *cold.qr(), cold.P0, cold.P1, cold.warm, cold.F)
-        scale_t = float(np.abs(cold.tau).max())
+        scale = float(np.abs(cold.tau).max())
         for i0 in range(8):
             for i1 in range(i0 + 1, 8):
-                assert _free_eliminate(AT, w, i0, i1, Fp)
-                B = np.delete(AT, [i0, i1], axis=1)
+                tried += 1
                 warm = np.array([2.0, 2 * i0, 2 * i1, 0.0])
-                if not _free_solve6(AT, w, i0, i1, F6):
+                got = _warm_vertex6(AT, w, lo, hi, 2 * i0, 2 * i1, t6, p6)
+                okp = _warm_vertex(AT, w, lo, hi, warm, F, tp, pp, True)
+                if got == -1:
                     refused += 1
-                    assert np.linalg.cond(B) > 100.0
+                    assert np.linalg.cond(np.delete(AT, [i0, i1], axis=1)) > 100.0
                     again.warm[:] = warm
                     s2, _ = allocate_r2(AT, w, lo, hi, tol, again.tau, *again.qr(), again.P0, again.P1, again.warm,
                                         again.F)  # fmt: skip
                     assert s2 == status and again.warm[3] != 2.0
                     if status == 0:
-                        assert np.abs(again.tau - cold.tau).max() <= 1e-9 * scale_t
+                        assert np.abs(again.tau - cold.tau).max() <= 1e-9 * scale
                     continue
-                ref = np.linalg.solve(B, np.column_stack([w, AT[:, i0], AT[:, i1]]))
-                scale = np.abs(ref).max(axis=0)
-                assert np.all(np.abs(F6[:, 6:] - ref) <= 1e-11 * scale), (i0, i1)
-                assert np.all(np.abs(F6[:, 6:] - Fp[:, 6:]) <= 1e-11 * scale), (i0, i1)
-                solved += 1
-                ok6 = _warm_vertex(AT, w, lo, hi, warm, F6, t6, p6)
-                okp = _warm_vertex(AT, w, lo, hi, warm, Fp, tp, pp, True)
-                assert ok6 == okp, (i0, i1)
-                if not ok6:
+                assert (got == 1) == okp, (i0, i1)
+                if got == 0:
                     continue
                 accepted += 1
                 assert status == 0 and lp_feasible(AT, w, lo, hi)
-                assert np.abs(t6 - tp).max() <= 1e-11 * scale_t and np.abs(p6 - pp).max() <= 1e-11 * scale_t
-                assert np.abs(t6 - cold.tau).max() <= 1e-9 * scale_t  # the unique optimum
-                assert np.abs(p6 - cold.tau_p).max() <= 1e-9 * scale_t  # the least-norm solution
-                np.testing.assert_allclose(AT @ t6, w, atol=1e-9 * scale_t)
+                assert np.abs(t6 - tp).max() <= 1e-11 * scale and np.abs(p6 - pp).max() <= 1e-11 * scale
+                free = np.delete(np.arange(8), [i0, i1])
+                ref = np.linalg.solve(AT[:, free], w - AT[:, i0] * lo[i0] - AT[:, i1] * lo[i1])
+                assert np.abs(t6[free] - ref).max() <= 1e-11 * scale
+                assert np.abs(t6 - cold.tau).max() <= 1e-9 * scale  # the unique optimum
+                assert np.abs(p6 - cold.tau_p).max() <= 1e-9 * scale  # the least-norm solution
+                np.testing.assert_allclose(AT @ t6, w, atol=1e-9 * scale)
                 assert np.all(t6 >= lo) and np.all(t6 <= hi)
-                assert kkt_residual(AT, t6, lo, hi, 1e-7 * scale_t) <= 1e-7 * scale_t
-    assert solved + refused == 150 * 28 and refused < 0.15 * solved
+                assert kkt_residual(AT, t6, lo, hi, 1e-7 * scale) <= 1e-7 * scale
+    assert tried == 150 * 28 and refused < 0.15 * tried
     assert accepted >= 25, accepted
 
 
 def test_warm_vertex_refuses_a_badly_conditioned_gram_matrix():
-    """Free cables whose columns are nearly dependent (cond(B) ~ 1e6, so cond(G) ~ 1e12): the pivot-free solve
-    refuses (the QR answers) while the pivoting elimination, which only refuses a (nearly) singular B, solves it."""
-    from cdprlab.allocation import _free_eliminate, _free_solve6
+    """Free cables whose columns are nearly dependent (cond(B) ~ 1e6, so cond(G) ~ 1e12): the pivot-free vertex
+    refuses (-1: the QR answers) while the pivoting elimination, which only refuses a (nearly) singular B, solves it;
+    a well conditioned B is solved, its tensions numpy's solve and the cold optimum."""
+    from cdprlab.allocation import _free_eliminate, _warm_vertex6
 
     rng = np.random.default_rng(5)
     AT = rng.normal(size=(6, 8))
     AT[:, 5] = AT[:, 4] + 1e-6 * rng.normal(size=6)  # two free cables almost parallel
-    F = np.empty((6, 9))
+    F, tau, tau_p = np.empty((6, 9)), np.empty(8), np.empty(8)
     w = rng.normal(size=6)
-    assert np.linalg.cond(np.delete(AT, [6, 7], axis=1)) > 1e5
-    assert not _free_solve6(AT, w, 6, 7, F)
+    lo, hi = np.full(8, -1e3), np.full(8, 1e3)
+    assert np.linalg.cond(AT[:, :6]) > 1e5
+    assert _warm_vertex6(AT, w, lo, hi, 12, 14, tau, tau_p) == -1
     assert _free_eliminate(AT, w, 6, 7, F)
-    AT[:, :6] = np.eye(6) + 0.1 * rng.normal(size=(6, 6))  # well conditioned: solved, as numpy solves it
-    assert _free_solve6(AT, w, 6, 7, F)
-    np.testing.assert_allclose(F[:, 6:], np.linalg.solve(AT[:, :6], np.column_stack([w, AT[:, 6:]])), rtol=1e-12)
+    AT[:, :6] = np.eye(6) + 0.1 * rng.normal(size=(6, 6))  # well conditioned
+    lo[6:] = 50.0  # far above the least-norm tensions (O(1)): both lower bounds active at the optimum
+    assert _warm_vertex6(AT, w, lo, hi, 12, 14, tau, tau_p) == 1
+    ref = np.linalg.solve(AT[:, :6], w - AT[:, 6:] @ lo[6:])
+    np.testing.assert_allclose(tau[:6], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    assert np.allclose(tau, distribute(AT, w, lo, hi)[0], rtol=1e-9)  # the cold QR + polygon optimum
