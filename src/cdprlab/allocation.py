@@ -336,8 +336,8 @@ def _remember(N, tau_p, lo, hi, y0, y1, warm):
 
 #: the warm vertex's 6 x 6 Gram matrix G = B B^T is refused (the QR answers) when det G <= GRAM_CONDITION prod_a G_aa
 #: (Hadamard's ratio, 1 for orthogonal rows, -> 0 as B becomes singular): on random poses of ipanema3 and cogiro it
-#: refuses the free sets with cond(B) above ~300 and keeps the accepted solutions within ~2e-12 of numpy's LU solve
-#: of B (relative; tests/spatial/test_allocation_vs_lp.py); the loop's optimal active sets have ratios >= 2e-3
+#: refuses free sets from cond(B) ~150-360 up and keeps the solved tensions within 2.5e-12 of numpy's LU solve of B
+#: (relative; docs/performance-log.md, alloc5); the loop's optimal active sets have ratios >= 2e-3
 GRAM_CONDITION = 1e-4
 
 
