@@ -99,3 +99,41 @@ def test_the_fingerprint_follows_the_source(tmp_path):
     assert cdprlab.jit.source_fingerprint.__wrapped__(tmp_path / "stalepkg") == before
     _package(tmp_path, 2.0)
     assert cdprlab.jit.source_fingerprint.__wrapped__(tmp_path / "stalepkg") != before
+
+
+def test_every_compiled_module_a_generated_loop_can_reach_keys_its_file():
+    """A generated loop's file is keyed by the sources of the kernel folders and files (core.loop._KERNEL_MODULES,
+    _KERNEL_FILES): a compiled top-level module that a kernel file imports (transitively) but that is not in the
+    key would leave the cached loop linked to its old machine code after an edit."""
+    import ast
+    from pathlib import Path
+
+    from cdprlab.core import loop
+
+    root = Path(loop.__file__).resolve().parent.parent
+    keyed = {root / name for name in loop._KERNEL_FILES}
+    for folder in loop._KERNEL_MODULES:
+        keyed |= set((root / folder).glob("*.py"))
+
+    def imported(path: Path) -> set[Path]:
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            for name in names:
+                parts = name.split(".")
+                if parts[0] == "cdprlab" and len(parts) >= 2 and (root / f"{parts[1]}.py").is_file():
+                    out.add(root / f"{parts[1]}.py")
+        return out
+
+    seen, todo = set(), list(keyed)
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        todo.extend(imported(path) - seen)
+    compiled = {p for p in seen if "@njit" in p.read_text() or "@intrinsic" in p.read_text()}
+    missing = sorted(p.name for p in compiled - keyed)
+    assert not missing, missing

@@ -172,3 +172,117 @@ def test_warm_started_r2_gives_the_cold_optimum_along_a_path():
     assert accepted > 0.8 * feasible, (accepted, feasible)
     assert vertex > 0.8 * feasible, (vertex, feasible)
     assert changes >= 2  # the path crosses a change of active set
+
+
+def _robot_problems(name, cases, seed):
+    """Random poses of a preset robot around its home (20 % of the frame's span, 0.1 rad), with wrenches near
+    gravity's, from tensions just above the lower bounds, or (every third) made to have two active lower bounds at
+    the optimum: tau in the range of A (so orthogonal to the null space) except on two cables, which are raised to
+    their bounds from below, so the multipliers are >= 0 (KKT by construction; the loop's regime)."""
+    from cdprlab.robot import load_robot
+
+    robot = load_robot(name)
+    lo, hi = robot.tension_bounds()
+    home = np.asarray(robot.home, float)
+    anchors = np.asarray(robot.anchors, float)
+    span = anchors.max(axis=0) - anchors.min(axis=0)
+    rng = np.random.default_rng(seed)
+    for k in range(cases):
+        X = home.copy()
+        X[:3] += rng.uniform(-0.2, 0.2, 3) * span
+        X[3:] = sp.quaternion_multiply(sp.quaternion_exp(rng.normal(size=3) * 0.1), home[3:])
+        AT = np.ascontiguousarray(robot.structure_matrix(X))
+        if k % 3 == 2:
+            t = lo + rng.uniform(0.05, 0.3, lo.size) * (hi - lo)
+            i0, i1 = rng.choice(lo.size, 2, replace=False)
+            t[[i0, i1]] = lo[[i0, i1]] - rng.uniform(0.05, 0.3, 2) * (hi - lo)[[i0, i1]]
+            tau = AT.T @ np.linalg.lstsq(AT.T, t, rcond=None)[0]  # projected onto the range of A
+            rest = np.ones(lo.size, bool)
+            rest[[i0, i1]] = False
+            if tau[i0] < lo[i0] and tau[i1] < lo[i1] and np.all(tau[rest] > lo[rest]) and np.all(tau[rest] < hi[rest]):
+                tau[[i0, i1]] = lo[[i0, i1]]
+                yield AT, AT @ tau, lo, hi
+                continue
+        if k % 2:
+            w = AT @ (lo + rng.uniform(0.0, 0.02, lo.size) * (hi - lo))
+        else:
+            g = -robot.gravity_wrench(X)
+            w = g + rng.normal(size=6) * np.abs(g).max() * np.array([0.3, 0.3, 0.3, 0.05, 0.05, 0.05])
+        yield AT, w, lo, hi
+
+
+@pytest.mark.parametrize("name", ["ipanema3", "cogiro"])
+def test_warm_vertex_normal_equations_agree_with_pivoting_numpy_and_highs(name):
+    """The n = 6 warm vertex (:func:`cdprlab.allocation._warm_vertex6`) solves the free cables' 6 x 6 system by the
+    pivot-free normal equations (G = B B^T in 3x3 blocks, cond(G) = cond(B)^2), tried here on every pair of lower
+    bounds of random poses: refused only for a badly conditioned B (then allocate_r2 still returns the cold
+    optimum); otherwise the same accept / reject decision as the general path's pivoting elimination, and every
+    accepted vertex equal to the pivoting one (1e-11 of the largest tension; measured ~1e-14), to numpy's LU solve of
+    B tau_f = w - A_a b (1e-11), to the cold QR + polygon optimum (1e-9), feasible for HiGHS and a KKT point
+    (scipy null space + NNLS)."""
+    from cdprlab.allocation import AllocationWork, _warm_vertex, _warm_vertex6, allocate_r2
+
+    tried = refused = accepted = 0
+    F = np.empty((6, 9))
+    t6, p6, tp, pp = np.empty(8), np.empty(8), np.empty(8), np.empty(8)
+    again = AllocationWork(6, 8)
+    for AT, w, lo, hi in _robot_problems(name, 150, 11):
+        tol = 1e-9 * float(hi.max())
+        cold = AllocationWork(6, 8)
+        status, _ = allocate_r2(AT, w, lo, hi, tol, cold.tau, *cold.qr(), cold.P0, cold.P1, cold.warm, cold.F)
+        scale = float(np.abs(cold.tau).max())
+        for i0 in range(8):
+            for i1 in range(i0 + 1, 8):
+                tried += 1
+                warm = np.array([2.0, 2 * i0, 2 * i1, 0.0])
+                got = _warm_vertex6(AT, w, lo, hi, 2 * i0, 2 * i1, t6, p6)
+                okp = _warm_vertex(AT, w, lo, hi, warm, F, tp, pp, True)
+                if got == -1:
+                    refused += 1
+                    assert np.linalg.cond(np.delete(AT, [i0, i1], axis=1)) > 100.0
+                    again.warm[:] = warm
+                    s2, _ = allocate_r2(AT, w, lo, hi, tol, again.tau, *again.qr(), again.P0, again.P1, again.warm,
+                                        again.F)  # fmt: skip
+                    assert s2 == status and again.warm[3] != 2.0
+                    if status == 0:
+                        assert np.abs(again.tau - cold.tau).max() <= 1e-9 * scale
+                    continue
+                assert (got == 1) == okp, (i0, i1)
+                if got == 0:
+                    continue
+                accepted += 1
+                assert status == 0 and lp_feasible(AT, w, lo, hi)
+                assert np.abs(t6 - tp).max() <= 1e-11 * scale and np.abs(p6 - pp).max() <= 1e-11 * scale
+                free = np.delete(np.arange(8), [i0, i1])
+                ref = np.linalg.solve(AT[:, free], w - AT[:, i0] * lo[i0] - AT[:, i1] * lo[i1])
+                assert np.abs(t6[free] - ref).max() <= 1e-11 * scale
+                assert np.abs(t6 - cold.tau).max() <= 1e-9 * scale  # the unique optimum
+                assert np.abs(p6 - cold.tau_p).max() <= 1e-9 * scale  # the least-norm solution
+                np.testing.assert_allclose(AT @ t6, w, atol=1e-9 * scale)
+                assert np.all(t6 >= lo) and np.all(t6 <= hi)
+                assert kkt_residual(AT, t6, lo, hi, 1e-7 * scale) <= 1e-7 * scale
+    assert tried == 150 * 28 and refused < 0.15 * tried
+    assert accepted >= 25, accepted
+
+
+def test_warm_vertex_refuses_a_badly_conditioned_gram_matrix():
+    """Free cables whose columns are nearly dependent (cond(B) ~ 1e6, so cond(G) ~ 1e12): the pivot-free vertex
+    refuses (-1: the QR answers) while the pivoting elimination, which only refuses a (nearly) singular B, solves it;
+    a well conditioned B is solved, its tensions numpy's solve and the cold optimum."""
+    from cdprlab.allocation import _free_eliminate, _warm_vertex6
+
+    rng = np.random.default_rng(5)
+    AT = rng.normal(size=(6, 8))
+    AT[:, 5] = AT[:, 4] + 1e-6 * rng.normal(size=6)  # two free cables almost parallel
+    F, tau, tau_p = np.empty((6, 9)), np.empty(8), np.empty(8)
+    w = rng.normal(size=6)
+    lo, hi = np.full(8, -1e3), np.full(8, 1e3)
+    assert np.linalg.cond(AT[:, :6]) > 1e5
+    assert _warm_vertex6(AT, w, lo, hi, 12, 14, tau, tau_p) == -1
+    assert _free_eliminate(AT, w, 6, 7, F)
+    AT[:, :6] = np.eye(6) + 0.1 * rng.normal(size=(6, 6))  # well conditioned
+    lo[6:] = 50.0  # far above the least-norm tensions (O(1)): both lower bounds active at the optimum
+    assert _warm_vertex6(AT, w, lo, hi, 12, 14, tau, tau_p) == 1
+    ref = np.linalg.solve(AT[:, :6], w - AT[:, 6:] @ lo[6:])
+    np.testing.assert_allclose(tau[:6], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    assert np.allclose(tau, distribute(AT, w, lo, hi)[0], rtol=1e-9)  # the cold QR + polygon optimum

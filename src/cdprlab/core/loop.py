@@ -133,6 +133,7 @@ _KERNEL_MODULES = ("core", "models", "control", "fractional", "trajectory", "dis
 _KERNEL_FILES: tuple[str, ...] = ("dynamics.py", "kinematics.py", "tension.py")
 _KERNEL_FILES += ("jit.py", "allocation.py", "spatial_paths.py", "sensing.py", "sensors.py", "drives.py")
 _KERNEL_FILES += ("cables.py", "cable_plant.py")  # the plants of real cables and their per-cable kernels
+_KERNEL_FILES += ("block_solve.py",)  # the 6x6 block solve of the spatial plant and the allocation
 
 
 def cache_folder() -> Path:
