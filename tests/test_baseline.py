@@ -60,6 +60,7 @@ def test_every_preset_has_a_baseline():
 
     for name in preset_names():
         assert (HERE / f"{name}.npz").is_file(), name
+    assert set(make_baseline.RESAVED) <= set(CASES)  # the re-saved record names real cases
 
 
 @pytest.mark.parametrize("case", list(CASES))

@@ -175,7 +175,19 @@ def run_case(preset: str, overrides: dict, every: int) -> dict[str, np.ndarray]:
 
 # case -> when it was re-saved, the exact rewrite that moved it, and the two measures of the module docstring on
 # the code before the rewrite (its drift against the old file / its drift under a 1-ulp perturbation of c_prev)
-RESAVED: dict[str, str] = {}
+RESAVED: dict[str, str] = {
+    "lemniscate-fosmc": (
+        "2026-12-17, after fast-L1's exact W = V - B y rewrite and the rotation vector's series (main 106a0ad,"
+        " 5555331): the new code read s 5.87e-9 against the old file (Xdot 1.8e-11, X 4.5e-13, every metric within"
+        " 5.3e-13); the code before read 2.4e-16 / s 3.13e-9"
+    ),
+    "ipanema3-helix-encoders": (
+        "2026-12-17, after the same rewrites and the pivot-free warm vertex (merge 84daa56): quantised encoder"
+        " counts turn any rounding change into a different count somewhere, so the new code read s 0.74, Xdot 0.73,"
+        " u 0.066, X 0.054 against the old file (the same counters; metrics within 0.4 %, hf_share 0.0305 ->"
+        " 0.0306); the code before read 0 (identical) / s 0.89, Xdot 0.88, u 0.075"
+    ),
+}
 
 
 def relative(a: np.ndarray, b: np.ndarray, floor: float = 1e-6) -> np.ndarray:
