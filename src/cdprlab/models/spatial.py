@@ -785,18 +785,20 @@ def _cable_rows(X, V, geomT, dyn, W, jdot):
     return r00, r01, r02, r10, r11, r12, r20, r21, r22, wx, wy, wz, r, k
 
 
-# the 27 cable sums of _cable_sums as products x[a] x[b] of the per-cable vector x = (g_0..g_5, -(u_i - qbias_i), 0),
+# the 27 sums of _cable_sums as products x[a] x[b] of the per-cable vector x = (g_0..g_5, -(u_i - qbias_i), 0),
 # four sums to a vector (the last slot is padding): s_ab for a <= b in row order, then f_0..f_5
 _SUM_PAIRS = [(a, b) for a in range(6) for b in range(a, 6)] + [(a, 6) for a in range(6)] + [(7, 7)]
 
 
 @intrinsic
-def _cable_sums_vector(typingctx, W, u, m):
-    """The sums of :func:`_cable_sums` in 4-wide vectors across the sums: per cable one vector x of its 8 values,
-    7 products of shuffles of x and 7 vector additions; each sum still adds its terms one at a time in cable order,
-    and f_a -= g_a t is f_a + g_a (-t) (negation is exact), so the result is bit for bit the scalar passes'. Written
-    as LLVM vector code: numba cannot vectorise a reduction without reordering it (fastmath), and across the sums
-    there is no loop for it to vectorise. Reads W[0:6, i], W[8, i] and u[i] for i < m (bounds not checked).
+def _cable_sums(typingctx, W, u, m):
+    """The sums over the m cables of g g^T (upper triangle, 21: s_ab for a <= b in row order) and -g (u_i -
+    qbias_i) (6: f_a) from the rows of :func:`_cable_rows`, in 4-wide vectors across the sums: per cable one vector x
+    of its 8 values, 7 products of shuffles of x and 7 vector additions. Each sum still adds its terms one at a time
+    in cable order, and f_a -= g_a t is f_a + g_a (-t) (negation is exact), so the result is bit for bit that of
+    scalar passes (tests/spatial/test_spatial_dynamics.py). Written as LLVM vector code: numba cannot vectorise a
+    reduction without reordering it (fastmath), and across the sums there is no loop for it to vectorise. Reads
+    W[0:6, i], W[8, i] and u[i] for i < m (bounds not checked).
     """
     if not (isinstance(W, types.Array) and W.ndim == 2 and W.dtype == types.float64 and W.layout == "C"):
         return None
@@ -837,14 +839,6 @@ def _cable_sums_vector(typingctx, W, u, m):
         return context.make_tuple(builder, sig.return_type, sums[:27])
 
     return signature, codegen
-
-
-@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _cable_sums(W, u, m):
-    """The sums over the m cables of g g^T (upper triangle, 21) and -g (u_i - qbias_i) (6) from the rows of
-    :func:`_cable_rows`, each in cable order (:func:`_cable_sums_vector`; tests/spatial compare it with the scalar
-    passes bit for bit)."""
-    return _cable_sums_vector(W, u, m)
 
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
