@@ -390,6 +390,20 @@ def _free_eliminate(AT, w, i0, i1, F):
 
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _active_cables(g00, g01, g11, z0, z1, i0, i1, b0, b1, tau, tau_p):
+    """The warm vertex's two active cables: tau at their bounds b0, b1 and tau_p = b - c, with c = (Z^T Z)^-1 Z^T tau
+    from Z^T Z = [[g00, g01], [g01, g11]] (= I + M^T M, so det >= 1) and Z^T tau = (z0, z1); returns c."""
+    det = g00 * g11 - g01 * g01
+    c0 = (g11 * z0 - g01 * z1) / det
+    c1 = (g00 * z1 - g01 * z0) / det
+    tau[i0] = b0
+    tau[i1] = b1
+    tau_p[i0] = b0 - c0
+    tau_p[i1] = b1 - c1
+    return c0, c1
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
 def _warm_vertex6(AT, w, lo, hi, k0, k1, tau, tau_p):
     """:func:`_warm_vertex` for n = 6, pivot-free, in scalars: 1 (accepted: tau, tau_p filled), 0 (not the optimum)
     or -1 (refused: the Gram matrix below is not positive definite or badly conditioned; the QR answers).
@@ -476,13 +490,7 @@ def _warm_vertex6(AT, w, lo, hi, k0, k1, tau, tau_p):
     g00 = 1.0 + (p0 * y0 + p1 * y1 + p2 * y2 + p3 * y3 + p4 * y4 + p5 * y5)  # Z^T Z = I + M^T M
     g01 = p0 * v0 + p1 * v1 + p2 * v2 + p3 * v3 + p4 * v4 + p5 * v5
     g11 = 1.0 + (q0 * v0 + q1 * v1 + q2 * v2 + q3 * v3 + q4 * v4 + q5 * v5)
-    det = g00 * g11 - g01 * g01  # >= 1
-    c0 = (g11 * z0 - g01 * z1) / det
-    c1 = (g00 * z1 - g01 * z0) / det
-    tau[i0] = b0
-    tau[i1] = b1
-    tau_p[i0] = b0 - c0
-    tau_p[i1] = b1 - c1
+    c0, c1 = _active_cables(g00, g01, g11, z0, z1, i0, i1, b0, b1, tau, tau_p)
     e0, e1, e2 = y0 * c0 + v0 * c1, y1 * c0 + v1 * c1, y2 * c0 + v2 * c1
     e3, e4, e5 = y3 * c0 + v3 * c1, y4 * c0 + v4 * c1, y5 * c0 + v5 * c1
     for j in range(6):  # tau_p = tau + M c on the free cables, M c = B^T (Y c)
@@ -545,13 +553,7 @@ def _warm_vertex(AT, w, lo, hi, warm, F, tau, tau_p, pivoting=False):
     mu1 = z1 if k1 % 2 == 0 else -z1
     if mu0 < 0.0 or mu1 < 0.0:
         return False
-    det = g00 * g11 - g01 * g01  # >= 1: Z^T Z = I + M^T M
-    c0 = (g11 * z0 - g01 * z1) / det
-    c1 = (g00 * z1 - g01 * z0) / det
-    tau[i0] = b0
-    tau[i1] = b1
-    tau_p[i0] = b0 - c0
-    tau_p[i1] = b1 - c1
+    c0, c1 = _active_cables(g00, g01, g11, z0, z1, i0, i1, b0, b1, tau, tau_p)
     j = 0
     for i in range(m):
         if i != i0 and i != i1:
