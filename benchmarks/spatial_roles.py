@@ -4,10 +4,10 @@ Each role's compiled step (the same functions the generated loop imports) is cal
 of a recorded run of the preset, in a compiled driver loop, and timed from Python (this thread's CPU
 time, minimum over the repeats, ns per call). Rows: reference + pose_error, nominal, control, allocate
 (and its two parts: the wrench problem, and the warm vertex with the torques), one plant derivative (plant_rhs),
-plant_tensions, and the whole loop per control step with 1 and with 10 plant sub-steps (CPU time of the loop call,
-fresh arrays per run). The role times are measured on the recorded trajectory replayed (the allocation meets the same
-active sets as in the run); they add up to less than the loop (the loop's own bookkeeping: metrics, recorder,
-tension monitor, RK4 stages).
+the tensions plant_start adds to it, and the whole loop per control step with 1 and with 10 plant sub-steps (CPU
+time of the loop call, fresh arrays per run). The role times are measured on the recorded trajectory replayed (the
+allocation meets the same active sets as in the run); they add up to less than the loop (the loop's own bookkeeping:
+metrics, recorder, tension monitor, RK4 stages).
 CPU time rather than the wall clock because the machine is shared: a descheduled thread does not count.
 Run: ``python -m benchmarks.spatial_roles [--quick]`` (also part of ``python -m benchmarks``, beside
 benchmarks.spatial_loop). To compare with an older tree, run this file with that tree's ``src`` first on
@@ -76,11 +76,12 @@ def _wrench_part(nominal, wrench, X, Xd, model, alloc, V):
 
 
 @njit(cache=False)
-def _plant(plant_rhs, plant_tensions, Y, U, w, plant, dy, tau, with_tensions):
+def _plant(plant_rhs, plant_start, Y, U, w, plant, dy, tau, with_tensions):
     for k in range(Y.shape[0]):
-        plant_rhs(Y[k], U[k], w, plant, dy)
         if with_tensions:
-            plant_tensions(Y[k], dy, U[k], plant, tau)
+            plant_start(Y[k], U[k], w, plant, dy, tau)
+        else:
+            plant_rhs(Y[k], U[k], w, plant, dy)
 
 
 def _best(f, repeats: int) -> float:
@@ -144,10 +145,10 @@ def role_costs(repeats: int = 5) -> dict[str, float]:
     w = np.zeros(n)
     pdata = c["plant"].data
     dy, tau = np.empty(Y.shape[1]), np.empty(m)
-    prhs, pten = _step(steps["plant_rhs"]), _step(steps["plant_tensions"])
-    out["plant_rhs (one derivative)"] = _best(lambda: _plant(prhs, pten, Y, U, w, pdata, dy, tau, False), repeats)
-    both = _best(lambda: _plant(prhs, pten, Y, U, w, pdata, dy, tau, True), repeats)
-    out["plant_tensions"] = max(both - out["plant_rhs (one derivative)"], 0.0)
+    prhs, pstart = _step(steps["plant_rhs"]), _step(steps["plant_start"])
+    out["plant_rhs (one derivative)"] = _best(lambda: _plant(prhs, pstart, Y, U, w, pdata, dy, tau, False), repeats)
+    both = _best(lambda: _plant(prhs, pstart, Y, U, w, pdata, dy, tau, True), repeats)
+    out["plant_start's tensions (beyond plant_rhs)"] = max(both - out["plant_rhs (one derivative)"], 0.0)
     per = {k: v / N * 1e9 for k, v in out.items()}
     per.update(loop_cpu(repeats))
     return per

@@ -293,10 +293,47 @@ def test_plant_rhs_with_the_callers_scratch_gives_the_same_bits_as_with_the_stac
             u, wext = -rng.uniform(1.0, 40.0, m), rng.normal(size=6)
             a, b, ra, rb = np.empty(13), np.empty(13), np.empty((8, m)), np.empty((8, m))
             da = sp.plant_rhs(y, u, wext, geomT, dyn, a, ra, np.full((sp.SCRATCH_ROWS, m), np.nan))
-            db = sp._plant_rhs_rows(y, u, wext, geomT, dyn, b, rb, np.full((sp.SCRATCH_ROWS, m), np.nan))
+            db = sp._plant_rhs_copy(y, u, wext, geomT, dyn, b, rb, np.full((sp.SCRATCH_ROWS, m), np.nan))
             assert da == db
             np.testing.assert_array_equal(a, b)
             np.testing.assert_array_equal(ra, rb)
+
+
+@pytest.mark.parametrize("cables", [8, 70])
+def test_plant_rhs_tensions_gives_the_bits_of_plant_rhs_then_cable_tensions_rows(cables):
+    """The loop's plant step (plant_rhs_tensions: no copy of the cable rows, the tensions from the same pass) = the
+    kernel API (plant_rhs fills the rows, cable_tensions_rows reads them), bit for bit, on the stack scratch
+    (ipanema3's 8 cables) and on the caller's (70 cables, more than STACK_CABLES); without the tensions it leaves
+    its tension argument alone."""
+    robot = load_robot("ipanema3").replace(motor_damping=0.01, motor_coulomb=0.05)
+    geom, dyn = robot.packed()
+    rng = np.random.default_rng(21)
+    if cables > geom.shape[0]:  # anchors around the frame, platform points on a 0.3 m sphere
+        a = rng.normal(size=(cables, 3))
+        b = rng.normal(size=(cables, 3))
+        geom = np.hstack([5.0 * a / np.linalg.norm(a, axis=1)[:, None], 0.3 * b / np.linalg.norm(b, axis=1)[:, None]])
+    assert (cables > sp.STACK_CABLES) == (cables == 70)
+    geomT = sp.pack_geometry_rows(geom)
+    m = geom.shape[0]
+    for _ in range(20):
+        X = np.array(robot.home)
+        X[:3] += rng.uniform(-0.2, 0.2, 3)
+        X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.3)
+        y = state(X, rng.normal(size=6))
+        u, wext = -rng.uniform(1.0, 40.0, m), rng.normal(size=6)
+        a, b, rows = np.empty(13), np.empty(13), np.empty((8, m))
+        t_api, t_loop = np.empty(m), np.full(m, np.nan)
+        da = sp.plant_rhs(y, u, wext, geomT, dyn, a, rows, np.full((sp.SCRATCH_ROWS, m), np.nan))
+        sp.cable_tensions_rows(np.ascontiguousarray(a[7:13]), u, rows, dyn, t_api)
+        untouched = np.full(m, 7.0)
+        db = sp.plant_rhs_tensions(y, u, wext, geomT, dyn, b, untouched, np.full((sp.SCRATCH_ROWS, m), np.nan), False)
+        assert da == db
+        np.testing.assert_array_equal(a, b)
+        assert np.all(untouched == 7.0)
+        dc = sp.plant_rhs_tensions(y, u, wext, geomT, dyn, b, t_loop, np.full((sp.SCRATCH_ROWS, m), np.nan), True)
+        assert dc == da
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(t_api, t_loop)
 
 
 @pytest.mark.parametrize("name", ["cogiro", "ipanema3"])

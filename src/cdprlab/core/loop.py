@@ -8,7 +8,7 @@ the combination, the template and the source of every module the steps can reach
 compiled with ``@njit(cache=True)``: the next process imports the same file and loads the
 machine code from numba's cache beside it.
 
-Roles (signatures in docs/extending.md): plant_rhs, plant_tensions, plant_check, plant_post,
+Roles (signatures in docs/extending.md): plant_rhs, plant_start, plant_check, plant_post,
 pose_error, state_error (the robot model and its plant), integrate_stage, integrate_update
 (the integrator), reference, wrench (the disturbance), nominal (the controller's model),
 control, allocate, sense, sensor_init (the sensor), drive (the drives).
@@ -29,7 +29,7 @@ from typing import Any
 
 ROLES = (
     "plant_rhs",
-    "plant_tensions",
+    "plant_start",
     "plant_check",
     "plant_post",
     "pose_error",
@@ -90,8 +90,7 @@ def closed_loop(n_steps, dt, substeps, record_every, y, bus, plant, integ, senso
                 wrench(dist, ts, w)
                 w_time = ts
             drive_at(drives, j * hsub, ua, ut)  # the drum torques at ts
-            det = plant_rhs(y, ut, w, plant, dy)
-            plant_tensions(y, dy, ut, plant, tau)
+            det = plant_start(y, ut, w, plant, dy, tau)  # the derivative and the cable tensions at ts
             any_slack = check_tensions(tau, monitor, ts, events, counters)
             if j == 0:  # the control sample t_k: metric sums on the true error, the recorder
                 if any_slack:
@@ -160,16 +159,29 @@ def _sources_hash() -> str:
     return digest.hexdigest()
 
 
+# plant_start for a plant that names no fused one: its plant_rhs, then its plant_tensions at the same state
+_PLANT_START = """
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def plant_start(y, u, w, plant, dy, tau):
+    det = plant_rhs(y, u, w, plant, dy)
+    plant_tensions(y, dy, u, plant, tau)
+    return det"""
+
+
 def loop_source(steps: dict[str, str], template: str = TEMPLATE, roles: tuple[str, ...] = ROLES) -> str:
-    """The generated module for one combination: the template with its imports."""
-    missing = [r for r in roles if r not in steps]
+    """The generated module for one combination: the template with its imports (and, for a plant with
+    plant_rhs and plant_tensions but no plant_start, the plant_start made of the two)."""
+    composed = "plant_start" in roles and "plant_start" not in steps and "plant_tensions" in steps
+    imports = [r for r in roles if not (composed and r == "plant_start")] + (["plant_tensions"] if composed else [])
+    missing = [r for r in imports if r not in steps]
     if missing:
         raise ValueError(f"no component provides the loop's roles {missing}")
     lines = []
-    for role in roles:
+    for role in imports:
         module, _, func = steps[role].partition(":")
         lines.append(f"from {module} import {func} as {role}")
-    return template.format(imports="\n".join(lines))
+    return template.format(imports="\n".join(lines) + (_PLANT_START if composed else ""))
 
 
 @functools.lru_cache(maxsize=64)
@@ -213,6 +225,6 @@ def compiled_loop(steps: dict[str, str]) -> Any:
 def generated_function(steps: dict[str, str], template: str, roles: tuple[str, ...], name: str) -> Any:
     """The njit function ``name`` of ``template`` with the components' ``steps`` (generated once, cached on disk)."""
     source = loop_source(steps, template, roles)
-    modules = sorted({steps[role].partition(":")[0] for role in roles})
+    modules = sorted({steps[role].partition(":")[0] for role in roles + ("plant_tensions",) if role in steps})
     text = json.dumps(steps, sort_keys=True) + source + _sources_hash() + "".join(_module_hash(m) for m in modules)
     return _compiled(hashlib.sha256(text.encode()).hexdigest()[:20], source, name)

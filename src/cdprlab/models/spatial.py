@@ -842,14 +842,12 @@ def _cable_sums(typingctx, W, u, m):
 
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
-def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, W):
+def _plant_rhs_rows(y, u, wext, geomT, dyn, dy, W):
     """:func:`plant_rhs` with its per-cable scratch W (>= (SCRATCH_ROWS, m)): the cables in structure-of-arrays
-    form, one pass with no reduction (vectorised when W is on the stack), then the sums in cable order."""
+    form, one pass with no reduction (vectorised when W is on the stack), then the sums in cable order. W holds the
+    cable rows of :func:`cable_tensions_rows` (0-7) on return."""
     rot = _cable_rows(y, y[7:13], geomT, dyn, W, False)
     m = geomT.shape[1]
-    for c in range(8):  # the rows plant_tensions reads (cable_tensions_rows)
-        for i in range(m):
-            rows[c, i] = W[c, i]
     (
         a00, a01, a02, a11, a12, a22,
         c00, c01, c02, c10, c11, c12, c20, c21, c22,
@@ -933,9 +931,37 @@ def plant_rhs(y, u, wext, geomT, dyn, dy, rows, scratch):
     divisions, no square roots). Returns min(det of the block, det of the Schur complement) (<= 0: M_eq not
     positive definite, dy not valid).
     """
+    if geomT.shape[1] <= STACK_CABLES:  # one call per branch, so the compiler sees W as the stack array
+        return _plant_rhs_copy(y, u, wext, geomT, dyn, dy, rows, stack_matrix(SCRATCH_ROWS, STACK_CABLES))
+    return _plant_rhs_copy(y, u, wext, geomT, dyn, dy, rows, scratch)
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _plant_rhs_copy(y, u, wext, geomT, dyn, dy, rows, W):
+    det = _plant_rhs_rows(y, u, wext, geomT, dyn, dy, W)
+    for c in range(8):
+        for i in range(geomT.shape[1]):
+            rows[c, i] = W[c, i]
+    return det
+
+
+@njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def plant_rhs_tensions(y, u, wext, geomT, dyn, dy, tension, scratch, with_tensions):
+    """:func:`plant_rhs` without its copy of the cable rows and, when ``with_tensions``, the tensions of eq. (13) at
+    y (m,) from the same pass (:func:`cable_tensions_rows` on the scratch): the closed loop's plant step, which
+    needs the tensions at a sub-step's start only, so its other RK4 stages copy nothing. Same bits as
+    :func:`plant_rhs` then :func:`cable_tensions_rows` (a test compares); ``tension`` is not touched otherwise.
+    """
     if geomT.shape[1] <= STACK_CABLES:
-        return _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, stack_matrix(SCRATCH_ROWS, STACK_CABLES))
-    return _plant_rhs_rows(y, u, wext, geomT, dyn, dy, rows, scratch)
+        W = stack_matrix(SCRATCH_ROWS, STACK_CABLES)
+        det = _plant_rhs_rows(y, u, wext, geomT, dyn, dy, W)
+        if with_tensions:
+            cable_tensions_rows(dy[7:13], u, W, dyn, tension)
+        return det
+    det = _plant_rhs_rows(y, u, wext, geomT, dyn, dy, scratch)
+    if with_tensions:
+        cable_tensions_rows(dy[7:13], u, scratch, dyn, tension)
+    return det
 
 
 @njit(cache=True, error_model="numpy", **NO_RUNTIME)

@@ -50,13 +50,13 @@ from cdprlab.models.spatial import (
     gravity_wrench,
     normalize_quaternion,
     pack_geometry_rows,
+    plant_rhs_tensions,
     quat_to_matrix,
     rigid_body,
     rotation_vector,
     solve_spd,
     solve_spd6,
 )
-from cdprlab.models.spatial import plant_rhs as _plant_rhs
 
 #: the nominal model's cable rates (m, 2): (L'_i, (dJ/dt Xdot)_i), written by both nominal steps
 M_RATES = 18
@@ -67,12 +67,19 @@ M_RATES = 18
 @njit(**JIT)
 def plant_rhs(y, u, w, plant, dy):
     """d/dt (p, q, v, omega) of the platform with its drums (fused kernel); returns min block det of M_eq."""
-    return _plant_rhs(y, u, w, plant[4], plant[1], dy, plant[2], plant[3])
+    return plant_rhs_tensions(y, u, w, plant[4], plant[1], dy, dy, plant[3], False)  # dy: no tensions written
+
+
+@njit(**JIT)
+def plant_start(y, u, w, plant, dy, tau):
+    """plant_rhs and the tensions of eq. (13) at y, from the same pass (the loop's sub-step start)."""
+    return plant_rhs_tensions(y, u, w, plant[4], plant[1], dy, tau, plant[3], True)
 
 
 @njit(**JIT)
 def plant_tensions(y, dy, u, plant, tau):
-    """Eq. (13) at state y with derivative dy, from the cable rows (-J^T, L', dJ/dt Xdot) of the last plant_rhs call."""
+    """Eq. (13) at state y with derivative dy, from the cable rows (-J^T, L', dJ/dt Xdot) in plant[2], which
+    :func:`cdprlab.models.spatial.plant_rhs` fills (the plants of cdprlab.cable_plant with ideal or hefty cables)."""
     dyn, rows, accel = plant[1], plant[2], plant[5]
     for a in range(6):
         accel[a] = dy[7 + a]
@@ -311,9 +318,9 @@ class SpatialAllocator:
 
 
 def rigid_plant_head(geom: np.ndarray, dyn: np.ndarray, box: np.ndarray) -> tuple[Any, ...]:
-    """The rigid-cable plant tuple (read by plant_rhs, plant_tensions, plant_check): geom (m, 6), dyn, the cable
-    rows (8, m) of :func:`cdprlab.models.spatial.plant_rhs`, its scratch for many cables, geom in rows (6, m),
-    the acceleration (6) and the frame's box (6)."""
+    """The rigid-cable plant tuple (read by plant_rhs, plant_start, plant_check): geom (m, 6), dyn, the cable
+    rows (8, m) of :func:`cdprlab.models.spatial.plant_rhs` (for plant_tensions), its scratch for many cables,
+    geom in rows (6, m), the acceleration (6) and the frame's box (6)."""
     m = geom.shape[0]
     rows, scratch = np.empty((8, m)), np.empty((SCRATCH_ROWS, m))
     return (geom, dyn, rows, scratch, pack_geometry_rows(geom), np.empty(6), box)
@@ -358,7 +365,7 @@ class SpatialModel:
         data = rigid_plant_head(geom, dyn, box)
         steps = {
             "plant_rhs": f"{__name__}:plant_rhs",
-            "plant_tensions": f"{__name__}:plant_tensions",
+            "plant_start": f"{__name__}:plant_start",
             "plant_check": f"{__name__}:plant_check",
             "plant_post": f"{__name__}:renormalize",
             "pose_error": f"{__name__}:pose_error",
