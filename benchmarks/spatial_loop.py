@@ -4,9 +4,11 @@ Rows: cdprlab's loop time per control step (the loop alone, ``Result.wall_time``
 sub-steps, median and minimum over the repeats, and the same for limit_spatial.c (a plain C99 loop of
 IPAnema 3 with the same kind of model, controller and r = 2 allocation), compiled at run time with
 ``gcc -std=c99 -O2 -march=native`` in a temporary folder (never in the repository) and run in the same
-benchmark, right after cdprlab's runs; the ratio cdprlab / C per control step, of the medians and of
-the minima (the minima say more on a loaded machine). The C program times its own 10 s runs (median
-and min over 20). Skipped, with a row saying so, when gcc or the C file is missing.
+benchmark, in rounds that alternate cdprlab's runs and one run of the C program (2 rounds with ``--quick``, 3
+without), so that both meet the machine's changes of speed alike; the ratio cdprlab / C per control step, of the
+medians, of the minima over all rounds (the minima say more on a loaded machine), and the worst of the rounds'
+own ratios of minima. The C program times its own 10 s runs (median and min over 20). Skipped, with a row saying
+so, when gcc or the C file is missing.
 Run: ``python -m benchmarks.spatial_loop [--quick]`` (also part of ``python -m benchmarks``).
 """
 
@@ -40,8 +42,8 @@ def row(name: str, value: float, unit: str, target: str = "", ok: bool | None = 
     return {"group": "spatial loop", "name": name, "value": value, "unit": unit, "target": target, "meets": ok, **extra}
 
 
-def cdprlab_costs(repeats: int) -> dict[int, tuple[float, float]]:
-    """{substeps: (median, min) loop time per control step (us)} of ipanema3-helix."""
+def cdprlab_samples(repeats: int) -> dict[int, list[float]]:
+    """{substeps: loop time per control step (us) of each of ``repeats`` runs} of ipanema3-helix."""
     out = {}
     for sub in (1, 10):
         exp = load_experiment("ipanema3-helix", {"simulation.plant_substeps": sub})
@@ -52,21 +54,16 @@ def cdprlab_costs(repeats: int) -> dict[int, tuple[float, float]]:
             if not res.completed:
                 raise RuntimeError(f"ipanema3-helix ({sub} sub-steps) did not complete: {res.message}")
             per_step.append(res.wall_time / exp.simulation.n_steps * 1e6)
-        out[sub] = (statistics.median(per_step), min(per_step))
+        out[sub] = per_step
     return out
 
 
-def limit_costs(source: Path = LIMIT) -> tuple[dict[int, tuple[float, float]], str]:
-    """{substeps: (median, min) us per control step} printed by limit_spatial.c, or ({}, why not)."""
-    gcc = shutil.which("gcc")
-    if gcc is None or not source.is_file():
-        return {}, f"limit_spatial.c not run: {'gcc not found' if gcc is None else f'{source} not found'}"
-    with tempfile.TemporaryDirectory(prefix="cdprlab-limit-") as tmp:
-        c_file = Path(tmp) / "limit_spatial.c"
-        shutil.copy(source, c_file)
-        exe = Path(tmp) / "limit_spatial"
-        subprocess.run([gcc, "-std=c99", "-O2", "-march=native", "-o", str(exe), str(c_file), "-lm"], check=True)
-        text = subprocess.run([str(exe)], check=True, capture_output=True, text=True, timeout=1800).stdout
+def cdprlab_costs(repeats: int) -> dict[int, tuple[float, float]]:
+    """{substeps: (median, min) loop time per control step (us)} of ipanema3-helix."""
+    return {sub: (statistics.median(v), min(v)) for sub, v in cdprlab_samples(repeats).items()}
+
+
+def _limit_timings(text: str) -> dict[int, tuple[float, float]]:
     out: dict[int, tuple[float, float]] = {}
     current = None
     for line in text.splitlines():
@@ -75,30 +72,62 @@ def limit_costs(source: Path = LIMIT) -> tuple[dict[int, tuple[float, float]], s
         elif (m := _STEP.search(line)) and current is not None:
             out[current] = (float(m.group(1)) / 1e3, float(m.group(2)) / 1e3)
             current = None
-    return out, "" if out else "limit_spatial.c printed no timings"
+    return out
+
+
+def side_by_side(repeats: int, rounds: int, source: Path = LIMIT) -> tuple[dict, list, str]:
+    """``rounds`` rounds of (cdprlab's runs, then one run of limit_spatial.c), so that both meet the machine's
+    speed phases alike: ({substeps: all cdprlab samples (us)}, [{substeps: (median, min) of C} per round], why C
+    was not run ("" when it was)). limit_spatial.c is compiled with ``gcc -std=c99 -O2 -march=native`` in a
+    temporary folder."""
+    ours: dict[int, list[float]] = {1: [], 10: []}
+    rounds_c: list[dict[int, tuple[float, float]]] = []
+    gcc = shutil.which("gcc")
+    note = ""
+    if gcc is None or not source.is_file():
+        note = f"limit_spatial.c not run: {'gcc not found' if gcc is None else f'{source} not found'}"
+    with tempfile.TemporaryDirectory(prefix="cdprlab-limit-") as tmp:
+        exe = Path(tmp) / "limit_spatial"
+        if not note:
+            c_file = Path(tmp) / "limit_spatial.c"
+            shutil.copy(source, c_file)
+            subprocess.run([gcc, "-std=c99", "-O2", "-march=native", "-o", str(exe), str(c_file), "-lm"], check=True)
+        for _ in range(rounds):
+            for sub, v in cdprlab_samples(repeats).items():
+                ours[sub].extend(v)
+            if not note:
+                text = subprocess.run([str(exe)], check=True, capture_output=True, text=True, timeout=1800).stdout
+                rounds_c.append(_limit_timings(text))
+    if not note and not all(rounds_c):
+        note = "limit_spatial.c printed no timings"
+    return ours, rounds_c, note
 
 
 def run(quick: bool) -> list[Row]:
-    """cdprlab's spatial loop against limit_spatial.c, same run."""
-    ours = cdprlab_costs(5 if quick else 20)
-    c, note = limit_costs()
+    """cdprlab's spatial loop against limit_spatial.c, alternating in the same run."""
+    repeats, rounds = (5, 2) if quick else (10, 3)
+    ours, rounds_c, note = side_by_side(repeats, rounds)
     rows = []
     for sub in (1, 10):
-        med, low = ours[sub]
+        med, low = statistics.median(ours[sub]), min(ours[sub])
         rows.append(row(f"ipanema3-helix, {sub} plant sub-step(s), median per control step", med, "us"))
         rows.append(row(f"ipanema3-helix, {sub} plant sub-step(s), min per control step", low, "us"))
         rows.append(row(f"ipanema3-helix, {sub} plant sub-step(s), real time / loop time (median)", 1e3 / med, "x"))
-        if sub in c:
-            cmed, clow = c[sub]
-            rows.append(row(f"limit_spatial.c, {sub} sub-step(s), median per control step", cmed, "us"))
-            rows.append(row(f"limit_spatial.c, {sub} sub-step(s), min per control step", clow, "us"))
-            target = f"<= {TARGET}x"
-            rows.append(
-                row(f"ratio cdprlab / C, {sub} sub-step(s), medians", med / cmed, "x", target, med / cmed <= TARGET)
-            )
-            rows.append(
-                row(f"ratio cdprlab / C, {sub} sub-step(s), minima", low / clow, "x", target, low / clow <= TARGET)
-            )
+        if note:
+            continue
+        cmed = statistics.median(r[sub][0] for r in rounds_c)
+        clow = min(r[sub][1] for r in rounds_c)
+        rows.append(row(f"limit_spatial.c, {sub} sub-step(s), median per control step (median of rounds)", cmed, "us"))
+        rows.append(row(f"limit_spatial.c, {sub} sub-step(s), min per control step", clow, "us"))
+        target = f"<= {TARGET}x"
+        ratio, ratio_min = med / cmed, low / clow
+        rows.append(row(f"ratio cdprlab / C, {sub} sub-step(s), medians", ratio, "x", target, ratio <= TARGET))
+        rows.append(row(f"ratio cdprlab / C, {sub} sub-step(s), minima", ratio_min, "x", target, ratio_min <= TARGET))
+        per_round = [min(ours[sub][k * repeats : (k + 1) * repeats]) / r[sub][1] for k, r in enumerate(rounds_c)]
+        rows.append(
+            row(f"ratio cdprlab / C, {sub} sub-step(s), minima, the worst of {rounds} rounds", max(per_round), "x",
+                target, max(per_round) <= TARGET, rounds=per_round)
+        )  # fmt: skip
     if note:
         rows.append(row(note, float("nan"), ""))
     return rows
