@@ -27,6 +27,21 @@ def state(X, Xdot):
     return np.concatenate([X, Xdot])
 
 
+def random_pose(robot, rng, move=0.2, turn=0.3):
+    """The home pose moved by up to ``move`` m per axis and turned by a rotation vector of ``turn`` rad per axis
+    (standard deviation)."""
+    X = np.array(robot.home)
+    X[:3] += rng.uniform(-move, move, 3)
+    X[3:] = sp.quaternion_exp(rng.normal(size=3) * turn)
+    return X
+
+
+def random_plant_input(robot, rng, m):
+    """(y, u, wext): a random pose (random_pose) and twist, drum torques of -1 to -40 N m, an external wrench."""
+    y = state(random_pose(robot, rng), rng.normal(size=6))
+    return y, -rng.uniform(1.0, 40.0, m), rng.normal(size=6)
+
+
 def test_energy_is_conserved_with_free_drums_and_no_damping():
     """u = 0, D = 0, drums with inertia, gravity on, CoM off the origin, full inertia tensor: the energy
     1/2 Xdot^T M_p Xdot + 1/2 I_m |qdot|^2 - m g . p_G drifts < 1e-6 of the peak kinetic energy over 1 s."""
@@ -123,9 +138,7 @@ def test_platform_acceleration_equals_newton_euler_about_the_com(name):
     c = np.asarray(robot.center_of_mass)
     g = np.asarray(robot.gravity)
     for _ in range(20):
-        X = np.array(robot.home)
-        X[:3] += rng.uniform(-0.1, 0.1, 3)
-        X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.2)
+        X = random_pose(robot, rng, 0.1, 0.2)
         Xdot = rng.normal(size=6)
         tau = rng.uniform(0.0, 500.0, robot.cables)
         wext = rng.normal(size=6) * 10
@@ -152,9 +165,7 @@ def test_plant_tensions_drive_the_platform_to_the_plant_acceleration(name):
     geom, dyn = robot.packed()
     rng = np.random.default_rng(4)
     for _ in range(20):
-        X = np.array(robot.home)
-        X[:3] += rng.uniform(-0.1, 0.1, 3)
-        X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.2)
+        X = random_pose(robot, rng, 0.1, 0.2)
         Xdot = rng.normal(size=6) * 0.5
         u = -rng.uniform(1.0, 30.0, robot.cables)
         wext = rng.normal(size=6)
@@ -253,9 +264,8 @@ def test_fused_plant_rhs_equals_the_modular_kernels(name):
     # the stack scratch (m <= STACK_CABLES) and the caller's scratch (more cables) must give the same bits
     scratch = np.empty((sp.SCRATCH_ROWS, m))
     for _ in range(50):
-        X = np.array(robot.home)
-        X[:3] += rng.uniform(-0.2, 0.2, 3)
-        X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.3) * rng.uniform(0.9, 1.1)  # not exactly unit (RK4 stages)
+        X = random_pose(robot, rng)
+        X[3:] *= rng.uniform(0.9, 1.1)  # not exactly unit (RK4 stages)
         y = state(X, rng.normal(size=6))
         u = -rng.uniform(1.0, 40.0, m)
         wext = rng.normal(size=6) * 5
@@ -286,11 +296,7 @@ def test_plant_rhs_with_the_callers_scratch_gives_the_same_bits_as_with_the_stac
         geomT = sp.pack_geometry_rows(geom)
         rng = np.random.default_rng(11)
         for _ in range(20):
-            X = np.array(robot.home)
-            X[:3] += rng.uniform(-0.2, 0.2, 3)
-            X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.3)
-            y = state(X, rng.normal(size=6))
-            u, wext = -rng.uniform(1.0, 40.0, m), rng.normal(size=6)
+            y, u, wext = random_plant_input(robot, rng, m)
             a, b, ra, rb = np.empty(13), np.empty(13), np.empty((8, m)), np.empty((8, m))
             da = sp.plant_rhs(y, u, wext, geomT, dyn, a, ra, np.full((sp.SCRATCH_ROWS, m), np.nan))
             db = sp._plant_rhs_copy(y, u, wext, geomT, dyn, b, rb, np.full((sp.SCRATCH_ROWS, m), np.nan))
@@ -316,11 +322,7 @@ def test_plant_rhs_tensions_gives_the_bits_of_plant_rhs_then_cable_tensions_rows
     geomT = sp.pack_geometry_rows(geom)
     m = geom.shape[0]
     for _ in range(20):
-        X = np.array(robot.home)
-        X[:3] += rng.uniform(-0.2, 0.2, 3)
-        X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.3)
-        y = state(X, rng.normal(size=6))
-        u, wext = -rng.uniform(1.0, 40.0, m), rng.normal(size=6)
+        y, u, wext = random_plant_input(robot, rng, m)
         a, b, rows = np.empty(13), np.empty(13), np.empty((8, m))
         t_api, t_loop = np.empty(m), np.full(m, np.nan)
         da = sp.plant_rhs(y, u, wext, geomT, dyn, a, rows, np.full((sp.SCRATCH_ROWS, m), np.nan))
@@ -349,9 +351,7 @@ def test_fused_nominal_equals_the_modular_kernels(name):
     Meq, heq = np.empty((6, 6)), np.empty(6)
     geomT, scratch = sp.pack_geometry_rows(geom), np.empty((sp.NOMINAL_ROWS, m))
     for _ in range(50):
-        X = np.array(robot.home)
-        X[:3] += rng.uniform(-0.2, 0.2, 3)
-        X[3:] = sp.quaternion_exp(rng.normal(size=3) * 0.3)
+        X = random_pose(robot, rng)
         Xd = rng.normal(size=6)
         sp.equivalent_model(X, Xd, geomT, dyn, np.zeros(m), np.zeros(6), J, rates, Jd, Meq, heq, scratch)
         sp.cable_geometry(X, geom, work.R, work.lengths, work.units, work.arms, work.J)
