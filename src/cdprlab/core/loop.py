@@ -225,6 +225,6 @@ def compiled_loop(steps: dict[str, str]) -> Any:
 def generated_function(steps: dict[str, str], template: str, roles: tuple[str, ...], name: str) -> Any:
     """The njit function ``name`` of ``template`` with the components' ``steps`` (generated once, cached on disk)."""
     source = loop_source(steps, template, roles)
-    modules = sorted({steps[role].partition(":")[0] for role in roles + ("plant_tensions",) if role in steps})
+    modules = sorted({step.partition(":")[0] for step in steps.values()})  # every module a step may come from
     text = json.dumps(steps, sort_keys=True) + source + _sources_hash() + "".join(_module_hash(m) for m in modules)
     return _compiled(hashlib.sha256(text.encode()).hexdigest()[:20], source, name)
