@@ -179,11 +179,23 @@ def gain_times(A, diagonal, x, out):
 def model_output(Meq, heq, acc, v):
     """v = M_eq_hat acc + h_eq_hat (eq. 33's outer structure)."""
     n = acc.shape[0]
-    for a in range(n):
+    a = 0
+    while a + 3 <= n:  # three rows per pass, so three sums run side by side (each in column order: the same bits)
+        t0 = t1 = t2 = 0.0
+        for b in range(n):
+            x = acc[b]
+            t0 += Meq[a, b] * x
+            t1 += Meq[a + 1, b] * x
+            t2 += Meq[a + 2, b] * x
+        v[a] = t0 + heq[a]
+        v[a + 1] = t1 + heq[a + 1]
+        v[a + 2] = t2 + heq[a + 2]
+        a += 3
+    for row in range(a, n):
         total = 0.0
         for b in range(n):
-            total += Meq[a, b] * acc[b]
-        v[a] = total + heq[a]
+            total += Meq[row, b] * acc[b]
+        v[row] = total + heq[row]
 
 
 @njit(**JIT_INLINE)

@@ -793,12 +793,15 @@ _SUM_PAIRS = [(a, b) for a in range(6) for b in range(a, 6)] + [(a, 6) for a in 
 @intrinsic
 def _cable_sums(typingctx, W, u, m):
     """The sums over the m cables of g g^T (upper triangle, 21: s_ab for a <= b in row order) and -g (u_i -
-    qbias_i) (6: f_a) from the rows of :func:`_cable_rows`, in 4-wide vectors across the sums: per cable one vector x
-    of its 8 values, 7 products of shuffles of x and 7 vector additions. Each sum still adds its terms one at a time
-    in cable order, and f_a -= g_a t is f_a + g_a (-t) (negation is exact), so the result is bit for bit that of
-    scalar passes (tests/spatial/test_spatial_dynamics.py). Written as LLVM vector code: numba cannot vectorise a
-    reduction without reordering it (fastmath), and across the sums there is no loop for it to vectorise. Reads
-    W[0:6, i], W[8, i] and u[i] for i < m (bounds not checked).
+    qbias_i) (6: f_a) from the rows of :func:`_cable_rows`, in 4-wide vectors across the sums (7 accumulators of
+    4 sums each). Four cables at a time: their rows are loaded as vectors across the cables, the products of a
+    vector's 4 sums are formed across the cables and transposed (4x4, 8 shuffles), and the 4 cables' products are
+    added in cable order; the last m % 4 cables one at a time (one vector x of the cable's 8 values and shuffles of
+    it). Each sum still adds its terms one at a time in cable order, and f_a -= g_a t is f_a + g_a (-t) (negation
+    is exact), so the result is bit for bit that of scalar passes (tests/spatial/test_spatial_dynamics.py).
+    Written as LLVM vector code: numba cannot vectorise a reduction without reordering it (fastmath), and across
+    the sums there is no loop for it to vectorise. Reads W[0:6, i], W[8, i] and u[i] for i < m (bounds not
+    checked).
     """
     if not (isinstance(W, types.Array) and W.ndim == 2 and W.dtype == types.float64 and W.layout == "C"):
         return None
@@ -818,13 +821,58 @@ def _cable_sums(typingctx, W, u, m):
         wrow = builder.sdiv(cgutils.unpack_tuple(builder, wa.strides, 2)[0], eight)  # elements per row of W
         ustep = builder.sdiv(cgutils.unpack_tuple(builder, ua.strides, 1)[0], eight)
         accs = [cgutils.alloca_once_value(builder, ir.Constant(vec, [0.0] * 4)) for _ in range(7)]
-        with cgutils.for_range(builder, count, intp=intp) as loop:
-            i = loop.index
-            g = [builder.load(builder.gep(wa.data, [builder.add(builder.mul(wrow, ir.Constant(intp, r)), i)]))
-                 for r in (0, 1, 2, 3, 4, 5, 8)]  # fmt: skip
-            ui = builder.load(builder.gep(ua.data, [builder.mul(ustep, i)]))
-            t = builder.fsub(ui, g[6])
-            x = g[:6] + [builder.fsub(ir.Constant(f64, -0.0), t), ir.Constant(f64, 0.0)]
+        neg_zero = ir.Constant(f64, -0.0)
+
+        def w_ptr(r, i):
+            return builder.gep(wa.data, [builder.add(builder.mul(wrow, ir.Constant(intp, r)), i)])
+
+        def u_at(i):
+            return builder.load(builder.gep(ua.data, [builder.mul(ustep, i)]))
+
+        def mask(*lanes):
+            return ir.Constant(ir.VectorType(i32, 4), list(lanes))
+
+        # four cables at a time: x[r] = row r of the cables i..i+3
+        blocks = builder.sdiv(count, ir.Constant(intp, 4))
+        with cgutils.for_range(builder, blocks, intp=intp) as loop:
+            i = builder.mul(loop.index, ir.Constant(intp, 4))
+            rows = []
+            for r in (0, 1, 2, 3, 4, 5, 8):
+                ptr = builder.bitcast(w_ptr(r, i), vec.as_pointer())
+                rows.append(builder.load(ptr, align=8))
+            uv = ir.Constant(vec, ir.Undefined)
+            for lane in range(4):
+                ui = u_at(builder.add(i, ir.Constant(intp, lane)))
+                uv = builder.insert_element(uv, ui, ir.Constant(i32, lane))
+            t = builder.fsub(uv, rows[6])
+            x = rows[:6] + [builder.fsub(ir.Constant(vec, [-0.0] * 4), t), None]
+            for k in range(7):
+                prods = [
+                    builder.fmul(x[p], x[q]) if p < 7 else ir.Constant(vec, [0.0] * 4)
+                    for p, q in _SUM_PAIRS[4 * k : 4 * k + 4]
+                ]  # fmt: skip
+                # transpose: column c = the 4 sums' products of cable i + c
+                t0 = builder.shuffle_vector(prods[0], prods[1], mask(0, 4, 2, 6))
+                t1 = builder.shuffle_vector(prods[0], prods[1], mask(1, 5, 3, 7))
+                t2 = builder.shuffle_vector(prods[2], prods[3], mask(0, 4, 2, 6))
+                t3 = builder.shuffle_vector(prods[2], prods[3], mask(1, 5, 3, 7))
+                cols = (
+                    builder.shuffle_vector(t0, t2, mask(0, 1, 4, 5)),
+                    builder.shuffle_vector(t1, t3, mask(0, 1, 4, 5)),
+                    builder.shuffle_vector(t0, t2, mask(2, 3, 6, 7)),
+                    builder.shuffle_vector(t1, t3, mask(2, 3, 6, 7)),
+                )
+                acc = builder.load(accs[k])
+                for col in cols:
+                    acc = builder.fadd(acc, col)
+                builder.store(acc, accs[k])
+        # the last m % 4 cables, one at a time
+        done = builder.mul(blocks, ir.Constant(intp, 4))
+        with cgutils.for_range(builder, builder.sub(count, done), intp=intp) as loop:
+            i = builder.add(done, loop.index)
+            g = [builder.load(w_ptr(r, i)) for r in (0, 1, 2, 3, 4, 5, 8)]
+            t = builder.fsub(u_at(i), g[6])
+            x = g[:6] + [builder.fsub(neg_zero, t), ir.Constant(f64, 0.0)]
             for k in range(7):
                 left = ir.Constant(vec, ir.Undefined)
                 right = ir.Constant(vec, ir.Undefined)

@@ -205,6 +205,23 @@ def _wrench(data, model, Xdot, v):
         solve_spd(Meq, rhs, xdd, Lw)
     cable_tensions_rates(xdd, zero, J, rates, dyn, tau0)
     radius = data[0][3]
+    if n == NDOF:  # the six sums side by side over the rows of J (each still in cable order: the same bits)
+        s0 = s1 = s2 = s3 = s4 = s5 = 0.0
+        for i in range(m):
+            t = tau0[i]
+            s0 += J[i, 0] * t
+            s1 += J[i, 1] * t
+            s2 += J[i, 2] * t
+            s3 += J[i, 3] * t
+            s4 += J[i, 4] * t
+            s5 += J[i, 5] * t
+        wv[0] = s0 - v[0] / radius
+        wv[1] = s1 - v[1] / radius
+        wv[2] = s2 - v[2] / radius
+        wv[3] = s3 - v[3] / radius
+        wv[4] = s4 - v[4] / radius
+        wv[5] = s5 - v[5] / radius
+        return
     for a in range(n):
         s = 0.0
         for i in range(m):
