@@ -1000,15 +1000,17 @@ def plant_rhs_tensions(y, u, wext, geomT, dyn, dy, tension, scratch, with_tensio
     needs the tensions at a sub-step's start only, so its other RK4 stages copy nothing. Same bits as
     :func:`plant_rhs` then :func:`cable_tensions_rows` (a test compares); ``tension`` is not touched otherwise.
     """
-    if geomT.shape[1] <= STACK_CABLES:
+    if geomT.shape[1] <= STACK_CABLES:  # one call per branch, so the compiler sees W as the stack array
         W = stack_matrix(SCRATCH_ROWS, STACK_CABLES)
-        det = _plant_rhs_rows(y, u, wext, geomT, dyn, dy, W)
-        if with_tensions:
-            cable_tensions_rows(dy[7:13], u, W, dyn, tension)
-        return det
-    det = _plant_rhs_rows(y, u, wext, geomT, dyn, dy, scratch)
+        return _plant_rhs_tensions_rows(y, u, wext, geomT, dyn, dy, tension, W, with_tensions)
+    return _plant_rhs_tensions_rows(y, u, wext, geomT, dyn, dy, tension, scratch, with_tensions)
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
+def _plant_rhs_tensions_rows(y, u, wext, geomT, dyn, dy, tension, W, with_tensions):
+    det = _plant_rhs_rows(y, u, wext, geomT, dyn, dy, W)
     if with_tensions:
-        cable_tensions_rows(dy[7:13], u, scratch, dyn, tension)
+        cable_tensions_rows(dy[7:13], u, W, dyn, tension)
     return det
 
 
