@@ -333,7 +333,7 @@ def main(argv: list[str] | None = None) -> None:
 def _interrupted(signum, frame) -> None:
     """Ctrl-C: silence Dask's log records of the cancelled work first, then interrupt as usual."""
     if "distributed" in sys.modules:
-        from cdprlab.studies.engine import quiet_dask
+        from cdprlab.studies.dask_quiet import quiet_dask
 
         quiet_dask()
     raise KeyboardInterrupt
@@ -346,7 +346,7 @@ class Terminated(KeyboardInterrupt):
 def _terminated(signum, frame) -> None:
     """SIGTERM (a scheduler or ``kill``): silence Dask as for Ctrl-C, then unwind through the same clean-up."""
     if "distributed" in sys.modules:
-        from cdprlab.studies.engine import quiet_dask
+        from cdprlab.studies.dask_quiet import quiet_dask
 
         quiet_dask()
     raise Terminated

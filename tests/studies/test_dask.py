@@ -79,3 +79,32 @@ def test_open_executor_local_cluster():
         assert "LocalCluster" in where
         rows = simulate_many(exp, [{}, {"controller.alpha": 1.0}], executor, metrics=["rmse"])
     assert [r["status"] for r in rows] == ["completed", "completed"]
+
+
+LATE_HEARTBEAT = """
+import logging
+from distributed import default_client
+from distributed.diagnostics.plugin import WorkerPlugin
+from cdprlab.studies import open_executor
+
+class LateHeartbeat(WorkerPlugin):
+    # torn down after cdprlab's plugin: the worker's failed heartbeat in a close that races it
+    name = "late-heartbeat"
+
+    def teardown(self, worker):
+        logging.getLogger("distributed.worker").error("Failed to communicate with scheduler during heartbeat.")
+
+with open_executor(workers=1):
+    default_client().register_plugin(LateHeartbeat())
+"""
+
+
+def test_a_closing_embedded_worker_logs_no_failed_heartbeat():
+    """The race CI met after Ctrl-C: a worker's heartbeat failing while it closes printed an ERROR and a
+    traceback beside the CLI's one line. The embedded cluster's workers go quiet before they close."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", LATE_HEARTBEAT], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "heartbeat" not in proc.stderr, proc.stderr

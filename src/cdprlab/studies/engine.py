@@ -125,6 +125,8 @@ def open_executor(
             n = len(client.scheduler_info().get("workers", {}))
             yield client.get_executor(), f"Dask cluster at {client.scheduler.address} ({n} workers)"
         except BaseException:
+            from cdprlab.studies.dask_quiet import quiet_dask
+
             quiet_dask()
             raise
         finally:
@@ -143,6 +145,8 @@ def open_executor(
     from distributed import Client, LocalCluster
     from distributed.security import Security
 
+    from cdprlab.studies.dask_quiet import QuietWhenClosing, quiet_dask
+
     security = Security.temporary()  # a self-signed CA and key made for this cluster, held in memory
     # the worker processes inherit an ignored SIGINT: Ctrl-C in the terminal reaches the whole process
     # group, and only this process should act on it (cancel, close the cluster, exit 130)
@@ -155,6 +159,7 @@ def open_executor(
             signal.signal(signal.SIGINT, previous)
     client = Client(cluster, security=security)
     try:
+        client.register_plugin(QuietWhenClosing())
         where = f"Dask LocalCluster, {workers} worker processes"
         if dashboard:
             where += f", dashboard {client.dashboard_link}"
@@ -180,15 +185,6 @@ def read_scheduler_file(path: Path) -> str:
     if not isinstance(address, str) or "://" not in address:
         raise ConfigError(str(path), "address", "not a Dask scheduler file: needs an address like tls://host:port")
     return address
-
-
-def quiet_dask() -> None:
-    """After Ctrl-C or an error the CLI prints one line: the cancelled futures' log records of
-    Dask and tornado while the cluster shuts down would bury it."""
-    prefixes = ("distributed", "tornado", "asyncio")
-    names = [n for n in logging.root.manager.loggerDict if n.startswith(prefixes)]
-    for name in (*prefixes, *names):  # children too: Dask's logging config gives some their own level
-        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 
 def _local_cluster(cls: Any, workers: int, security: Any, dashboard: bool) -> Any:
