@@ -54,7 +54,6 @@ from cdprlab.models.spatial import (
     quat_to_matrix,
     rigid_body,
     rotation_vector,
-    solve_spd,
     solve_spd6,
 )
 
@@ -193,40 +192,29 @@ def _wrench(data, model, Xdot, v):
     their AT: J^T tau = -(v / r - J^T tau0) is A^T tau = v / r - J^T tau0 with both sides negated (A^T = -J^T),
     the same constraints, so the same tensions (negation is exact), with no copy of A.
     """
-    wv, tau0, xdd, rhs, Lw, zero = data[4], data[5], data[6], data[7], data[8], data[9]
+    wv, tau0, xdd, rhs, zero = data[4], data[5], data[6], data[7], data[9]
     Meq, heq, J, rates, dyn = model[M_MEQ], model[M_HEQ], model[M_J], model[M_RATES], model[M_DYN]
-    n = heq.shape[0]
-    m = J.shape[0]
-    for a in range(n):
+    for a in range(NDOF):
         rhs[a] = v[a] - heq[a]
-    if n == NDOF:
-        solve_spd6(Meq, rhs, xdd)  # the plant's 3x3 block solve: no square roots
-    else:
-        solve_spd(Meq, rhs, xdd, Lw)
+    solve_spd6(Meq, rhs, xdd)  # the plant's 3x3 block solve: no square roots
     cable_tensions_rates(xdd, zero, J, rates, dyn, tau0)
     radius = data[0][3]
-    if n == NDOF:  # the six sums side by side over the rows of J (each still in cable order: the same bits)
-        s0 = s1 = s2 = s3 = s4 = s5 = 0.0
-        for i in range(m):
-            t = tau0[i]
-            s0 += J[i, 0] * t
-            s1 += J[i, 1] * t
-            s2 += J[i, 2] * t
-            s3 += J[i, 3] * t
-            s4 += J[i, 4] * t
-            s5 += J[i, 5] * t
-        wv[0] = s0 - v[0] / radius
-        wv[1] = s1 - v[1] / radius
-        wv[2] = s2 - v[2] / radius
-        wv[3] = s3 - v[3] / radius
-        wv[4] = s4 - v[4] / radius
-        wv[5] = s5 - v[5] / radius
-        return
-    for a in range(n):
-        s = 0.0
-        for i in range(m):
-            s += J[i, a] * tau0[i]
-        wv[a] = s - v[a] / radius
+    # the six sums side by side over the rows of J, each in cable order
+    s0 = s1 = s2 = s3 = s4 = s5 = 0.0
+    for i in range(J.shape[0]):
+        t = tau0[i]
+        s0 += J[i, 0] * t
+        s1 += J[i, 1] * t
+        s2 += J[i, 2] * t
+        s3 += J[i, 3] * t
+        s4 += J[i, 4] * t
+        s5 += J[i, 5] * t
+    wv[0] = s0 - v[0] / radius
+    wv[1] = s1 - v[1] / radius
+    wv[2] = s2 - v[2] / radius
+    wv[3] = s3 - v[3] / radius
+    wv[4] = s4 - v[4] / radius
+    wv[5] = s5 - v[5] / radius
 
 
 @njit(**JIT)
@@ -321,12 +309,15 @@ class SpatialAllocator:
             return Allocator().build(nominal, False)
         model = nominal.data
         m, n = model[M_J].shape
+        if n != NDOF:  # the kernels below (wrench, warm vertex) are written for the six-dof platform
+            raise ValueError(f"SpatialAllocator needs the spatial model's J (m, {NDOF}), got (m, {n})")
         lo = np.ascontiguousarray(np.broadcast_to(np.asarray(self.lo, float), (m,)))
         hi = np.ascontiguousarray(np.broadcast_to(np.asarray(self.hi, float), (m,)))
         radius = float(model[M_DYN][16])  # cdprlab.models.spatial.RADIUS
         opts = np.array([default_tolerance(lo, hi), 1.0 if self.stop else 0.0, float(m - n), radius])
         work = AllocationWork(n, m)
-        # data[3] (m, n) is no longer read (the kernels take J^T itself, see _wrench); kept so the indices stay
+        # data[3] (m, n) and data[8] (n, n) are no longer read (the kernels take J^T itself, and M_eq is solved
+        # by 3x3 blocks, see _wrench); kept so the indices stay
         data: tuple[Any, ...] = (opts, lo, hi, np.empty((m, n)), np.empty(n), np.empty(m), np.empty(n))
         data = data + (np.empty(n), np.empty((n, n)), np.zeros(m), work.tau, *work.qr(), work.P0, work.P1)
         data = data + work.qp() + (work.warm, work.F)
